@@ -1,0 +1,57 @@
+# fewbeam: `make demo` runs the main job, `make test` runs every check. Both build their own
+# virtual environment from the package registries on first use.
+PYTHON ?= python3
+VENV   := .venv
+BIN    := $(VENV)/bin
+STAMP  := $(VENV)/.fewbeam-installed
+# The onboard floor: what a Debian bookworm ARM board has.
+MINVENV := .venv-min
+MINSTAMP := $(MINVENV)/.fewbeam-installed
+CORE_TESTS := tests/core
+CORE_SRC := src/fewbeam/acoustics src/fewbeam/sonar src/fewbeam/map src/fewbeam/measurement \
+            src/fewbeam/motion src/fewbeam/decision src/fewbeam/avoider.py src/fewbeam/navigation.py \
+            src/fewbeam/units.py src/fewbeam/errors.py
+PYTEST_WORKERS ?= 2
+
+.PHONY: demo test venv lint typecheck layers pytest test-core-min clean
+
+$(STAMP): pyproject.toml
+	$(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install -q --upgrade pip
+	$(BIN)/python -m pip install -q -e ".[tools,test]"
+	touch $@
+
+venv: $(STAMP)
+
+demo: $(STAMP)
+	$(BIN)/fewbeam demo --out runs/demo
+
+test: lint typecheck layers pytest test-core-min
+
+lint: $(STAMP)
+	$(BIN)/ruff check src tests
+	$(BIN)/ruff format --check src tests
+
+typecheck: $(STAMP)
+	$(BIN)/mypy src
+
+layers: $(STAMP)
+	$(BIN)/lint-imports
+
+pytest: $(STAMP)
+	$(BIN)/pytest -n $(PYTEST_WORKERS) -p no:cacheprovider
+
+$(MINSTAMP): pyproject.toml
+	$(PYTHON) -m venv $(MINVENV)
+	$(MINVENV)/bin/python -m pip install -q --upgrade pip
+	$(MINVENV)/bin/python -m pip install -q "numpy==1.24.*" "scipy==1.10.*" "pytest>=8" "hypothesis>=6.90"
+	$(MINVENV)/bin/python -m pip install -q --no-deps -e .
+	touch $@
+
+# The onboard core's tests (and doctests) on numpy 1.24 / scipy 1.10, without the [tools] extra.
+test-core-min: $(MINSTAMP)
+	$(MINVENV)/bin/python -c "import numpy, scipy; print('onboard floor: numpy', numpy.__version__, 'scipy', scipy.__version__)"
+	$(MINVENV)/bin/pytest -p no:cacheprovider -m "not tools" $(CORE_TESTS) $(CORE_SRC)
+
+clean:
+	rm -rf $(VENV) $(MINVENV) runs .mypy_cache .ruff_cache .pytest_cache

@@ -1,0 +1,39 @@
+"""fewbeam: collision avoidance for small AUVs with a few-beam forward-looking sonar.
+
+The public API is what ``__all__`` lists; everything else is internal. Importing fewbeam
+loads the onboard core only (numpy and scipy); simulation, I/O, campaigns and figures load
+when their subpackages are imported.
+"""
+
+from fewbeam.errors import (
+    CampaignError,
+    ConfigError,
+    FewbeamError,
+    FileFormatError,
+    GeometryError,
+    InputError,
+    NavStateError,
+    PingError,
+)
+from fewbeam.map import PolarGrid
+from fewbeam.navigation import NavState
+from fewbeam.sonar import Beam, Ping, SonarGeometry
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "Beam",
+    "CampaignError",
+    "ConfigError",
+    "FewbeamError",
+    "FileFormatError",
+    "GeometryError",
+    "InputError",
+    "NavState",
+    "NavStateError",
+    "Ping",
+    "PingError",
+    "PolarGrid",
+    "SonarGeometry",
+    "__version__",
+]

@@ -1,0 +1,1 @@
+"""acoustics (under construction in this session)."""

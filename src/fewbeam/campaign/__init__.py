@@ -1,0 +1,1 @@
+"""campaign (under construction in this session)."""

@@ -1,0 +1,1 @@
+"""decision (under construction in this session)."""

@@ -1,0 +1,1 @@
+"""measurement (under construction in this session)."""

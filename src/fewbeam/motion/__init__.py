@@ -1,0 +1,1 @@
+"""motion (under construction in this session)."""

@@ -1,0 +1,1 @@
+"""plots (under construction in this session)."""

@@ -1,0 +1,1 @@
+"""vehicle (under construction in this session)."""
