@@ -35,7 +35,7 @@ GridKind = Literal["3d", "horizontal", "vertical"]
 
 
 def _frozen(a: npt.ArrayLike, dtype: type = np.float64) -> npt.NDArray[np.float64]:
-    out = np.array(a, dtype=dtype, copy=True)
+    out: npt.NDArray[np.float64] = np.array(a, dtype=dtype, copy=True)
     out.flags.writeable = False
     return out
 
@@ -123,10 +123,18 @@ class PolarGrid:
         j0 = int(np.searchsorted(az, 0.0, side="right") - 1) if len(az) > 2 else 0
         k0 = int(np.searchsorted(el, 0.0, side="right") - 1) if len(el) > 2 else 0
         horizontal = cls(
-            geometry.range_edges_m, az, el[k0 : k0 + 2], full.sector_beam[:, k0 : k0 + 1], "horizontal"
+            geometry.range_edges_m,
+            az,
+            el[k0 : k0 + 2],
+            full.sector_beam[:, k0 : k0 + 1],
+            "horizontal",
         )
         vertical = cls(
-            geometry.range_edges_m, az[j0 : j0 + 2], el, full.sector_beam[j0 : j0 + 1, :], "vertical"
+            geometry.range_edges_m,
+            az[j0 : j0 + 2],
+            el,
+            full.sector_beam[j0 : j0 + 1, :],
+            "vertical",
         )
         return horizontal, vertical
 
@@ -226,14 +234,12 @@ class PolarGrid:
         i = np.searchsorted(self.range_edges_m, r, side="left") - 1
         j = np.searchsorted(self.azimuth_edges_rad, a, side="left") - 1
         k = np.searchsorted(self.elevation_edges_rad, e, side="left") - 1
-        inside = (
-            (i >= 0) & (i < self.n_r) & (j >= 0) & (j < self.n_az) & (k >= 0) & (k < self.n_el)
-        )
+        inside = (i >= 0) & (i < self.n_r) & (j >= 0) & (j < self.n_az) & (k >= 0) & (k < self.n_el)
         flat = (j * self.n_el + k) * self.n_r + i
         return np.where(inside, flat, -1).astype(np.int64)
 
     def cell_centres_body(self) -> npt.NDArray[np.float64]:
-        """Cell centre points in the body frame (x fwd, y stbd, z down), ``(n_az, n_el, n_r, 3)``."""
+        """Cell centres in the body frame (x fwd, y stbd, z down), ``(n_az, n_el, n_r, 3)``."""
         a = self.azimuth_centres_rad[:, None, None]
         e = self.elevation_centres_rad[None, :, None]
         r = self.range_centres_m[None, None, :]

@@ -14,6 +14,7 @@ Angles are radians inside; the constructors take degrees where their names say s
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -79,7 +80,9 @@ def _check_beam(beam: Beam) -> None:
         ("elevation_width_rad", beam.elevation_width_rad),
     ):
         if not isinstance(value, int | float) or not math.isfinite(value):
-            raise GeometryError(f"beam {beam.name!r}: {label} must be a finite number, got {value!r}")
+            raise GeometryError(
+                f"beam {beam.name!r}: {label} must be a finite number, got {value!r}"
+            )
     for label, value in (
         ("azimuth_width_rad", beam.azimuth_width_rad),
         ("elevation_width_rad", beam.elevation_width_rad),
@@ -88,8 +91,10 @@ def _check_beam(beam: Beam) -> None:
             raise GeometryError(f"beam {beam.name!r}: {label} must be positive, got {value!r}")
         if value >= math.pi:
             raise GeometryError(f"beam {beam.name!r}: {label} must be below 180 deg, got {value!r}")
-    if not beam.fans or any(f not in ("H", "V") for f in beam.fans) or len(set(beam.fans)) != len(
-        beam.fans
+    if (
+        not beam.fans
+        or any(f not in ("H", "V") for f in beam.fans)
+        or len(set(beam.fans)) != len(beam.fans)
     ):
         raise GeometryError(
             f"beam {beam.name!r}: fans must be ('H',), ('V',) or ('H', 'V'), got {beam.fans!r}"
@@ -118,7 +123,7 @@ def _fan_edges(beams: Sequence[Beam], fan: Fan) -> npt.NDArray[np.float64]:
 
     ordered = sorted(beams, key=centre)
     edges = [centre(ordered[0]) - width(ordered[0]) / 2.0]
-    for left, right in zip(ordered[:-1], ordered[1:], strict=True):
+    for left, right in itertools.pairwise(ordered):
         left_hi = centre(left) + width(left) / 2.0
         right_lo = centre(right) - width(right) / 2.0
         gap = right_lo - left_hi

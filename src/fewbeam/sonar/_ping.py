@@ -52,15 +52,15 @@ class Ping:
         object.__setattr__(self, "t_s", float(t))
         raw = self.level_db
         try:
+            if np.iscomplexobj(np.asarray(raw)):
+                raise PingError("ping level_db must be real, got complex values")
             arr = np.array(raw, dtype=np.float64, copy=True)
         except (TypeError, ValueError) as exc:
+            if isinstance(exc, PingError):
+                raise
             raise PingError(f"ping level_db must be a numeric array: {exc}") from None
-        if np.iscomplexobj(np.asarray(raw)):
-            raise PingError("ping level_db must be real, got complex values")
         if arr.ndim != 2:
-            raise PingError(
-                f"ping level_db must be 2-D (n_beams, n_bins), got shape {arr.shape}"
-            )
+            raise PingError(f"ping level_db must be 2-D (n_beams, n_bins), got shape {arr.shape}")
         if arr.size == 0:
             raise PingError(f"ping level_db must not be empty, got shape {arr.shape}")
         arr.flags.writeable = False
