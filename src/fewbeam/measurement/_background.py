@@ -1,0 +1,323 @@
+"""A robust running estimate of the background level per beam and range bin.
+
+Per ping, for each beam, the estimator
+
+1. takes a short median along range of the usable samples (``±h`` bins, default 2, in
+   the level's own order, NaN and excluded samples skipped) and divides it by the mean
+   of that order statistic for exponential intensities, so that it is an unbiased sample
+   of the mean background intensity when the background is fully developed speckle;
+2. clips that sample at ``c = 10**(clip_db/10)`` times the current estimate (a one-sided
+   Huber clip, default ``clip_db = 6`` dB) and divides by ``κ = E[min(Y, c)]``, the mean
+   of the clipped unit-mean sample under H0, which keeps the estimate unbiased;
+3. blends it into the estimate with the forgetting factor ``α = 1 - exp(-Δt/τ)`` of the
+   actual time step (``τ`` = ``time_constant_s``), or ``1/(n+1)`` while a cell has fewer
+   than ``1/α`` samples (a plain average during warm-up).
+
+The order-statistic mean: the ``k``-th smallest of ``n`` iid unit-mean exponentials has
+mean ``Σ_{j=n-k+1}^{n} 1/j`` (Rényi's representation); the lower median is ``k = ⌈n/2⌉``.
+
+Why it does not learn an obstacle: an echo one or two bins long is a minority of the five
+samples of the median, so it hardly moves the median at all; a longer echo is clipped to
+6 dB above the estimate, so each ping can raise the estimate by at most a factor
+``1 + α (c/κ - 1)`` (0.24 dB at τ = 5 s and 10 pings/s). A target approaching at
+1.5 m/s crosses a 0.23 m bin in 0.15 s, so no bin sees it for more than a few pings.
+A target holding its range (a wall alongside) is learnt after one to two time constants:
+the caller must then ``exclude`` the cells the map believes occupied.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import numpy.typing as npt
+from numpy.lib.stride_tricks import sliding_window_view
+from scipy.integrate import quad
+
+from fewbeam.errors import ConfigError, InputError
+
+__all__ = ["BackgroundEstimator", "BackgroundState"]
+
+FloatArray = npt.NDArray[np.float64]
+BoolArray = npt.NDArray[np.bool_]
+IntArray = npt.NDArray[np.int64]
+
+
+def _order_statistic_mean(n: int, k: int) -> float:
+    """Mean of the ``k``-th smallest of ``n`` iid unit-mean exponential variates."""
+    return math.fsum(1.0 / j for j in range(n - k + 1, n + 1))
+
+
+def _order_statistic_sf(y: float, n: int, k: int) -> float:
+    """``P(X_(k) > y)`` for the ``k``-th smallest of ``n`` iid unit-mean exponentials."""
+    q = math.exp(-y)  # P(one variate > y)
+    return math.fsum(math.comb(n, j) * (1.0 - q) ** j * q ** (n - j) for j in range(k))
+
+
+@functools.lru_cache(maxsize=64)
+def _clipped_mean(n: int, clip: float) -> float:
+    """``E[min(Y, clip)]`` for ``Y`` the lower median of ``n`` exponentials scaled to mean 1."""
+    k = (n + 1) // 2
+    mu = _order_statistic_mean(n, k)
+    value, _ = quad(lambda y: _order_statistic_sf(y * mu, n, k), 0.0, clip)
+    return float(value)
+
+
+@dataclass(frozen=True, eq=False)
+class BackgroundState:
+    """A snapshot of a :class:`BackgroundEstimator` (copies, for inspection and tests).
+
+    Parameters
+    ----------
+    mean_intensity
+        Estimated mean background intensity per cell, ``10**(level/10)``, shape
+        ``(n_beams, n_bins)``; NaN where the cell has no sample yet.
+    counts
+        Number of samples each cell has absorbed since the last reset.
+    n_pings
+        Pings absorbed since the last reset.
+    t_start_s, t_last_s
+        Time of the first and of the latest absorbed ping since the last reset (s), NaN
+        before the first.
+    """
+
+    mean_intensity: FloatArray
+    counts: IntArray
+    n_pings: int
+    t_start_s: float
+    t_last_s: float
+
+
+class BackgroundEstimator:
+    """Robust running estimate of the H0 level ``mu0`` per beam and bin.
+
+    ``background_db`` is 10 log10 of the estimated mean background intensity (the same
+    reference as the levels), the ``mu0`` that :func:`log_likelihood_ratio` expects for
+    either family. The method is described in the module docstring and in
+    ``docs/theory-measurement.md``.
+
+    Parameters
+    ----------
+    n_beams, n_bins
+        Shape of the pings (>= 1).
+    time_constant_s
+        Forgetting time constant ``τ`` (s, > 0). Default 5 s: long against the 0.15 s a
+        target at 1.5 m/s spends in a 0.23 m bin (so a moving echo is not learnt), short
+        against the minutes over which reverberation changes with depth and altitude.
+    clip_db
+        One-sided clip of a sample above the current estimate (dB, > 0). Default 6 dB:
+        an H0 sample exceeds it with probability below 1 %, so clipping costs little
+        efficiency, while an echo 20 dB above the background counts as only 6 dB.
+    smoothing_half_width_bins
+        ``h`` of the running median along range (bins, >= 0): ``2h + 1`` samples.
+    min_pings
+        Pings after which the estimate is ``ready`` (>= 1). Default 20: with the median
+        of five bins, the estimate's standard error is then about 0.6 dB.
+    max_gap_s
+        A time step longer than this (s, > 0) resets the estimator (the vehicle may have
+        changed depth and the old estimate is stale). Default ``time_constant_s``: the old
+        estimate would keep less than 37 % of its weight anyway.
+    min_level_db, max_level_db
+        Levels outside these bounds (as well as NaN and ±inf) are skipped.
+
+    Raises
+    ------
+    ConfigError
+        A parameter is out of its range (the error's ``key`` names it).
+
+    Examples
+    --------
+    >>> rng = np.random.default_rng(1)
+    >>> est = BackgroundEstimator(2, 50)
+    >>> for n in range(100):
+    ...     level = 60.0 + 10.0 * np.log10(rng.standard_exponential((2, 50)))
+    ...     est.update(level, 0.1 * n)
+    >>> est.ready, abs(float(np.mean(est.background_db)) - 60.0) < 0.5
+    (True, True)
+    """
+
+    def __init__(
+        self,
+        n_beams: int,
+        n_bins: int,
+        time_constant_s: float = 5.0,
+        *,
+        clip_db: float = 6.0,
+        smoothing_half_width_bins: int = 2,
+        min_pings: int = 20,
+        max_gap_s: float | None = None,
+        min_level_db: float = -150.0,
+        max_level_db: float = 300.0,
+    ) -> None:
+        for name, value in (
+            ("n_beams", n_beams),
+            ("n_bins", n_bins),
+            ("min_pings", min_pings),
+        ):
+            if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < 1:
+                raise ConfigError(f"must be an integer >= 1, got {value!r}", key=name)
+        h = smoothing_half_width_bins
+        if isinstance(h, bool) or not isinstance(h, int | np.integer) or h < 0:
+            raise ConfigError(
+                f"must be an integer >= 0, got {h!r}", key="smoothing_half_width_bins"
+            )
+        gap = time_constant_s if max_gap_s is None else max_gap_s
+        for name, fvalue in (
+            ("time_constant_s", time_constant_s),
+            ("clip_db", clip_db),
+            ("max_gap_s", gap),
+        ):
+            if not _is_real(fvalue) or not math.isfinite(fvalue) or fvalue <= 0.0:
+                raise ConfigError(f"must be a finite number > 0, got {fvalue!r}", key=name)
+        for name, fvalue in (("min_level_db", min_level_db), ("max_level_db", max_level_db)):
+            if not _is_real(fvalue) or not math.isfinite(fvalue):
+                raise ConfigError(f"must be a finite number, got {fvalue!r}", key=name)
+        if min_level_db >= max_level_db:
+            raise ConfigError(
+                f"must be below max_level_db = {max_level_db}, got {min_level_db}",
+                key="min_level_db",
+            )
+        self.n_beams = int(n_beams)
+        self.n_bins = int(n_bins)
+        self.time_constant_s = float(time_constant_s)
+        self.clip_db = float(clip_db)
+        self.smoothing_half_width_bins = int(h)
+        self.min_pings = int(min_pings)
+        self.max_gap_s = float(gap)
+        self.min_level_db = float(min_level_db)
+        self.max_level_db = float(max_level_db)
+        self._clip = 10.0 ** (self.clip_db / 10.0)
+        w = 2 * self.smoothing_half_width_bins + 1
+        # Tables indexed by the number of usable samples in a window (0 .. w).
+        n = np.arange(w + 1)
+        self._rank = np.maximum((n + 1) // 2 - 1, 0)  # 0-based index of the lower median
+        self._median_mean = np.array(
+            [math.nan] + [_order_statistic_mean(m, (m + 1) // 2) for m in range(1, w + 1)]
+        )
+        self._kappa = np.array([math.nan] + [_clipped_mean(m, self._clip) for m in range(1, w + 1)])
+        self.reset()
+
+    # ------------------------------------------------------------------ state
+    def reset(self) -> None:
+        """Forget everything (``ready`` becomes false, ``background_db`` all NaN)."""
+        self._mean = np.full((self.n_beams, self.n_bins), np.nan)
+        self._counts = np.zeros((self.n_beams, self.n_bins), dtype=np.int64)
+        self._n_pings = 0
+        self._t_start = math.nan
+        self._t_last = math.nan
+
+    @property
+    def ready(self) -> bool:
+        """Whether at least ``min_pings`` pings were absorbed since the last reset."""
+        return self._n_pings >= self.min_pings
+
+    @property
+    def background_db(self) -> FloatArray:
+        """Estimated ``mu0`` (dB, same reference as the levels), shape ``(n_beams, n_bins)``.
+
+        NaN where a cell has had no usable sample since the last reset. Before ``ready``
+        the values are the average of the few pings seen so far (noisier, not biased).
+        """
+        out: FloatArray = 10.0 * np.log10(self._mean)
+        return out
+
+    @property
+    def state(self) -> BackgroundState:
+        """A copy of the internal state."""
+        return BackgroundState(
+            self._mean.copy(), self._counts.copy(), self._n_pings, self._t_start, self._t_last
+        )
+
+    # ----------------------------------------------------------------- update
+    def update(
+        self, level_db: npt.ArrayLike, t_s: float, exclude: npt.ArrayLike | None = None
+    ) -> None:
+        """Absorb one ping.
+
+        Parameters
+        ----------
+        level_db
+            Received levels, shape ``(n_beams, n_bins)`` (dB). NaN, ±inf and levels
+            outside ``[min_level_db, max_level_db]`` are skipped.
+        t_s
+            Ping time (s); must increase from ping to ping.
+        exclude
+            Optional boolean mask ``(n_beams, n_bins)`` of cells not to learn from (cells
+            the map believes occupied): they are neither updated nor used in their
+            neighbours' medians.
+
+        Raises
+        ------
+        InputError
+            ``level_db`` or ``exclude`` has the wrong shape or type, ``t_s`` is not
+            finite, or ``t_s`` does not exceed the previous ping's time.
+        """
+        z = self._check_levels(level_db)
+        if isinstance(t_s, bool) or not _is_real(t_s) or not math.isfinite(t_s):
+            raise InputError(f"t_s must be a finite real number, got {t_s!r}")
+        t = float(t_s)
+        if self._n_pings and not t > self._t_last:
+            raise InputError(f"t_s must increase from ping to ping: got {t} after {self._t_last}")
+        usable = np.isfinite(z)
+        with np.errstate(invalid="ignore"):
+            usable &= (z >= self.min_level_db) & (z <= self.max_level_db)
+        if exclude is not None:
+            usable &= ~self._check_exclude(exclude)
+        if self._n_pings and t - self._t_last > self.max_gap_s:
+            self.reset()
+        if self._n_pings:
+            alpha = -math.expm1(-(t - self._t_last) / self.time_constant_s)
+        else:
+            alpha = 1.0
+            self._t_start = t
+        sample, n_used = self._smoothed_intensity(np.where(usable, z, np.nan))
+        fresh = usable & (self._counts == 0)
+        old = usable & ~fresh
+        if np.any(old):
+            m = self._mean[old]
+            gain = np.maximum(alpha, 1.0 / (self._counts[old] + 1.0))
+            y = np.minimum(sample[old], self._clip * m) / self._kappa[n_used[old]]
+            self._mean[old] = m + gain * (y - m)
+        self._mean[fresh] = sample[fresh]
+        self._counts[usable] += 1
+        self._n_pings += 1
+        self._t_last = t
+
+    def _smoothed_intensity(self, z: FloatArray) -> tuple[FloatArray, IntArray]:
+        """Bias-corrected running lower median along range, as intensity; and its count."""
+        h = self.smoothing_half_width_bins
+        padded = np.pad(z, ((0, 0), (h, h)), constant_values=np.nan)
+        win = np.sort(sliding_window_view(padded, 2 * h + 1, axis=1), axis=-1)  # NaN last
+        n_used = np.count_nonzero(~np.isnan(win), axis=-1)
+        med = np.take_along_axis(win, self._rank[n_used][..., np.newaxis], axis=-1)[..., 0]
+        with np.errstate(invalid="ignore"):
+            return np.power(10.0, med / 10.0) / self._median_mean[n_used], n_used
+
+    def _check_levels(self, level_db: npt.ArrayLike) -> FloatArray:
+        if np.iscomplexobj(np.asarray(level_db)):
+            raise InputError("level_db must be real, got complex values")
+        try:
+            z = np.asarray(level_db, dtype=np.float64)
+        except (TypeError, ValueError) as exc:
+            raise InputError(f"level_db must be a numeric array: {exc}") from None
+        if z.shape != (self.n_beams, self.n_bins):
+            raise InputError(
+                f"level_db must have shape (n_beams, n_bins) = {(self.n_beams, self.n_bins)}, "
+                f"got {z.shape}"
+            )
+        return z
+
+    def _check_exclude(self, exclude: npt.ArrayLike) -> BoolArray:
+        ex = np.asarray(exclude)
+        if ex.dtype != np.bool_ or ex.shape != (self.n_beams, self.n_bins):
+            raise InputError(
+                f"exclude must be a boolean array of shape {(self.n_beams, self.n_bins)}, "
+                f"got {ex.dtype} {ex.shape}"
+            )
+        return ex
+
+
+def _is_real(value: object) -> bool:
+    return not isinstance(value, bool) and isinstance(value, int | float | np.integer | np.floating)
