@@ -1,0 +1,162 @@
+"""Validated settings of the decision rule (costs, horizon, vehicle size, takeover rule)."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+from fewbeam.decision._trajectory import ACTIONS, TrajectoryModel
+from fewbeam.errors import ConfigError
+
+__all__ = ["DecisionConfig"]
+
+
+@dataclass(frozen=True)
+class DecisionConfig:
+    """Settings of :class:`DecisionMaker`, validated at construction.
+
+    Parameters
+    ----------
+    actions
+        Action names, a subset of :data:`ACTIONS` that contains ``"straight"`` (the
+        helm's plan); e.g. ``("straight", "left", "right")`` for a vehicle without depth
+        authority.
+    horizon_s
+        Receding horizon ``T`` over which trajectories are swept (s). 12 s covers 18 m
+        at the 690 AUV's cruise speed of about 1.5 m/s.
+    n_trajectories
+        Sampled trajectories per action (the first is the nominal one).
+    vehicle_radius_m
+        Hull radius (m); 0.15 m, a 0.3 m diameter small AUV.
+    margin_m
+        Clearance added to the radius (m); the tube swept has radius
+        ``vehicle_radius_m + margin_m``.
+    c_d
+        Near-cell weighting in [0, 1]: cell ``i`` (0-based) weighs
+        ``w_i = (I_x - i c_d) / I_x``; 0 weighs every cell equally. Default 0.8 (the
+        paper recommends a "sufficiently high" value).
+    waypoint_cost_c
+        ``c`` of the waypoint cost ``C0^k = c · angle`` (cost per radian), >= 0.
+    collision_cost_c1
+        ``C1``, the cost of a collision, >= 0.
+    manoeuvre_cost_cm
+        ``C_m`` >= 0, a fixed cost added to every action but ``straight`` (an extension
+        of the paper's false-alarm offset; 0 reproduces the paper).
+    risk_tolerance
+        The avoider takes control when ``P(collision | straight)`` exceeds it, in (0, 1).
+    hold_min_decisions
+        Hysteresis: once it has taken control, the avoider keeps it for at least this many
+        decisions and holds its action meanwhile unless that action's own risk exceeds
+        the tolerance (0: no hold, the paper's memoryless rule).
+    release_factor
+        Hysteresis: control returns to the helm when ``P(straight)`` falls to
+        ``risk_tolerance · release_factor`` or below, in (0, 1] (1: the paper's rule).
+    trajectory_model
+        The vehicle response model.
+    trajectory_seed
+        Seed of the trajectory draws when :class:`DecisionMaker` gets no generator.
+    max_speed_mps
+        Largest speed the vehicle reports (m/s); ``horizon_s · max_speed_mps`` (plus the
+        speed spread and the tube radius) must stay inside the map.
+    speed_step_mps
+        Speed quantum of the operator cache (m/s): trajectories are built at the speed
+        rounded to this step.
+    cache_size
+        Operators kept (least recently used are dropped).
+
+    Examples
+    --------
+    >>> DecisionConfig().risk_tolerance
+    0.1
+    >>> DecisionConfig(c_d=1.5)
+    Traceback (most recent call last):
+    ...
+    fewbeam.errors.ConfigError: c_d: must lie in [0, 1], got 1.5
+    """
+
+    actions: tuple[str, ...] = ACTIONS
+    horizon_s: float = 12.0
+    n_trajectories: int = 20
+    vehicle_radius_m: float = 0.15
+    margin_m: float = 0.30
+    c_d: float = 0.8
+    waypoint_cost_c: float = 1.0
+    collision_cost_c1: float = 100.0
+    manoeuvre_cost_cm: float = 0.0
+    risk_tolerance: float = 0.1
+    hold_min_decisions: int = 0
+    release_factor: float = 1.0
+    trajectory_model: TrajectoryModel = field(default_factory=TrajectoryModel)
+    trajectory_seed: int = 0
+    max_speed_mps: float = 2.5
+    speed_step_mps: float = 0.1
+    cache_size: int = 16
+
+    def __post_init__(self) -> None:
+        acts = self.actions
+        if isinstance(acts, str) or not isinstance(acts, tuple | list):
+            raise ConfigError(f"must be a tuple of action names, got {acts!r}", key="actions")
+        acts = tuple(acts)
+        object.__setattr__(self, "actions", acts)
+        unknown = [a for a in acts if a not in ACTIONS]
+        if unknown:
+            raise ConfigError(
+                f"unknown action(s) {unknown}; expected names from {ACTIONS}", key="actions"
+            )
+        if len(set(acts)) != len(acts):
+            raise ConfigError(f"repeats an action: {acts}", key="actions")
+        if "straight" not in acts:
+            raise ConfigError("must contain 'straight' (the helm's plan)", key="actions")
+        for name, lo, strict in (
+            ("horizon_s", 0.0, True),
+            ("vehicle_radius_m", 0.0, True),
+            ("margin_m", 0.0, False),
+            ("waypoint_cost_c", 0.0, False),
+            ("collision_cost_c1", 0.0, False),
+            ("manoeuvre_cost_cm", 0.0, False),
+            ("max_speed_mps", 0.0, True),
+            ("speed_step_mps", 0.0, True),
+        ):
+            _number(name, getattr(self, name), lo, strict)
+        _number("c_d", self.c_d, 0.0, False)
+        if self.c_d > 1.0:
+            raise ConfigError(f"must lie in [0, 1], got {self.c_d!r}", key="c_d")
+        _number("risk_tolerance", self.risk_tolerance, 0.0, True)
+        if self.risk_tolerance >= 1.0:
+            raise ConfigError(
+                f"must lie in (0, 1), got {self.risk_tolerance!r}", key="risk_tolerance"
+            )
+        _number("release_factor", self.release_factor, 0.0, True)
+        if self.release_factor > 1.0:
+            raise ConfigError(
+                f"must lie in (0, 1], got {self.release_factor!r}", key="release_factor"
+            )
+        for name, lo in (("n_trajectories", 1), ("hold_min_decisions", 0), ("cache_size", 1)):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int) or v < lo:
+                raise ConfigError(f"must be an integer >= {lo}, got {v!r}", key=name)
+        if isinstance(self.trajectory_seed, bool) or not isinstance(self.trajectory_seed, int):
+            raise ConfigError(
+                f"must be an integer, got {self.trajectory_seed!r}", key="trajectory_seed"
+            )
+        if not isinstance(self.trajectory_model, TrajectoryModel):
+            raise ConfigError(
+                f"must be a TrajectoryModel, got {type(self.trajectory_model).__name__}",
+                key="trajectory_model",
+            )
+
+    @property
+    def tube_radius_m(self) -> float:
+        """Radius of the swept tube, ``vehicle_radius_m + margin_m`` (m)."""
+        return self.vehicle_radius_m + self.margin_m
+
+    def reach_m(self, speed_factor_max: float) -> float:
+        """Farthest range any trajectory's tube reaches at ``max_speed_mps`` (m)."""
+        return self.horizon_s * self.max_speed_mps * speed_factor_max + self.tube_radius_m
+
+
+def _number(name: str, value: object, lower: float, strict: bool) -> None:
+    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
+        raise ConfigError(f"must be a finite number, got {value!r}", key=name)
+    if (strict and value <= lower) or (not strict and value < lower):
+        raise ConfigError(f"must be {'>' if strict else '>='} {lower}, got {value!r}", key=name)

@@ -1,0 +1,413 @@
+"""The decision rule: collision probability per action, posterior expected loss, takeover.
+
+Equations (Morency, Stilwell & Krauss, sections Decision Rule, Probabilistic Trajectory and
+Path Planning; fewbeam's range index ``i`` is 0-based, the paper's ``i - 1``)::
+
+    w_i          = (I_x - i c_d) / I_x                           near-cell weight
+    P(x)         = 1 - Π_{c swept by x} (1 - w_i(c) p_c)          one trajectory x
+    P_k          = mean over the trajectories of action k of P(x)
+    C0^k         = c · mean over x of arccos(cos φw cos φx cos(θw - θx) + sin φw sin φx)
+    L(a^0, H0)   = C0^0,                 L(a^0, H1) = C0^0 + C1
+    L(a^k, H0)   = C0^k - C0^0 + C_m,    L(a^k, H1) = C0^k - C0^0 + C_m + C1   (k != 0)
+    R_k          = L(a^k, H0)(1 - P_k) + L(a^k, H1) P_k = L(a^k, H0) + C1 P_k
+    a*           = argmin_k R_k
+
+``log(1 - P(x))`` for every trajectory is one sparse product ``A @ log1p(-w p)`` with
+``A`` the 0/1 trajectory-by-cell swept indicator, cached per quantised speed.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import OrderedDict
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from types import MappingProxyType
+
+import numpy as np
+import numpy.typing as npt
+import scipy.sparse as sp
+
+from fewbeam.decision._config import DecisionConfig
+from fewbeam.decision._sweep import swept_cell_operator
+from fewbeam.decision._trajectory import TrajectoryEnsemble, TrajectorySet
+from fewbeam.errors import ConfigError, InputError
+from fewbeam.map import PolarGrid
+
+__all__ = ["DecisionMaker", "DecisionResult"]
+
+#: Largest ``w p`` fed to ``log1p(-w p)``: a certain cell gives P = 1 to rounding, not -inf.
+_WP_MAX = 1.0 - 2.0**-52
+
+#: Actions scored on each grid of the 2 x 2-D approximation.
+_PLANE_ACTIONS = {
+    "horizontal": ("straight", "left", "right"),
+    "vertical": ("straight", "up", "down"),
+}
+
+
+@dataclass(frozen=True, eq=False)
+class DecisionResult:
+    """What the decision rule chose for one ping.
+
+    Attributes
+    ----------
+    action
+        The command to execute: ``"straight"`` (helm keeps control) unless ``takeover``.
+    takeover
+        Whether the avoider takes control from the helm.
+    best_action
+        ``a*``, the action of least expected loss, whether or not the avoider takes over.
+    collision_probability
+        ``P_k``, probability of collision over the horizon for each action.
+    expected_loss
+        ``R_k``, posterior expected loss of each action (with the false-alarm offset).
+    waypoint_cost
+        ``C0^k = c · angle(final heading, waypoint)``, before the offset (0 without a
+        waypoint).
+    """
+
+    action: str
+    takeover: bool
+    best_action: str
+    collision_probability: Mapping[str, float]
+    expected_loss: Mapping[str, float]
+    waypoint_cost: Mapping[str, float]
+
+
+@dataclass(frozen=True, eq=False)
+class _Operator:
+    matrix: sp.csr_matrix
+    trajectories: TrajectorySet
+
+
+class DecisionMaker:
+    """Scores the avoidance actions on the polar map and applies the takeover rule.
+
+    Parameters
+    ----------
+    grids
+        ``(grid_3d,)`` for the full 3-D map, or ``(horizontal, vertical)`` for the
+        2 x 2-D approximation. In 3-D every action is scored on the one grid. In 2 x 2-D
+        ``left``/``right`` are scored on the horizontal grid, ``up``/``down`` on the
+        vertical grid, and ``straight`` on both, with the vertical grid's centre sector
+        (the centre beam, observed identically in both maps) counted once, from the
+        horizontal grid.
+    config
+        Settings; :class:`DecisionConfig` defaults if omitted.
+    rng
+        Generator for the trajectory draws, used once here; if omitted,
+        ``numpy.random.default_rng(config.trajectory_seed)``.
+
+    Raises
+    ------
+    InputError
+        If ``grids`` is not one 3-D grid or a (horizontal, vertical) pair with equal range
+        bins.
+    ConfigError
+        If the trajectories at ``config.max_speed_mps`` over ``config.horizon_s`` reach
+        beyond the map's maximum range (the part of a trajectory outside the map would
+        count as free).
+
+    Examples
+    --------
+    >>> from fewbeam.sonar import SonarGeometry
+    >>> grids = PolarGrid.pair_from_geometry(SonarGeometry.paper_9beam())
+    >>> dm = DecisionMaker(grids, DecisionConfig(n_trajectories=4), np.random.default_rng(0))
+    >>> empty = tuple(np.full(g.shape, 1e-6) for g in grids)
+    >>> res = dm.choose(empty, speed_mps=1.5)
+    >>> res.action, res.takeover, res.collision_probability["straight"] < 1e-3
+    ('straight', False, True)
+    >>> wall = tuple(p.copy() for p in empty)
+    >>> wall[0][2, 0, 40:44] = 0.9          # echo in the centre beam 9-10 m ahead
+    >>> res = dm.choose(wall, speed_mps=1.5)
+    >>> res.takeover, res.action in ("left", "right", "up", "down")
+    (True, True)
+    """
+
+    def __init__(
+        self,
+        grids: Sequence[PolarGrid],
+        config: DecisionConfig | None = None,
+        rng: np.random.Generator | None = None,
+    ) -> None:
+        cfg = DecisionConfig() if config is None else config
+        if not isinstance(cfg, DecisionConfig):
+            raise InputError(f"config must be a DecisionConfig, got {type(cfg).__name__}")
+        gs = tuple(grids)
+        kinds = tuple(g.kind if isinstance(g, PolarGrid) else None for g in gs)
+        if kinds not in (("3d",), ("horizontal", "vertical")):
+            raise InputError(
+                "grids must be (PolarGrid of kind '3d',) or (horizontal, vertical) PolarGrids, "
+                f"got kinds {kinds}"
+            )
+        if len(gs) == 2 and not np.array_equal(gs[0].range_edges_m, gs[1].range_edges_m):
+            raise InputError("the horizontal and vertical grids must have the same range bins")
+        self._grids = gs
+        self._config = cfg
+        gen = np.random.default_rng(cfg.trajectory_seed) if rng is None else rng
+        self._ensemble = TrajectoryEnsemble.sample(
+            cfg.trajectory_model, cfg.actions, cfg.n_trajectories, gen
+        )
+        max_range = float(gs[0].range_edges_m[-1])
+        reach = cfg.reach_m(self._ensemble.max_speed_factor())
+        if reach > max_range:
+            raise ConfigError(
+                f"horizon_s · max_speed_mps = {cfg.horizon_s:g} s · {cfg.max_speed_mps:g} m/s "
+                f"(with the speed spread and the {cfg.tube_radius_m:g} m tube) reaches "
+                f"{reach:.3g} m, beyond the map's {max_range:g} m; shorten the horizon or "
+                "lower max_speed_mps",
+                key="horizon_s",
+            )
+        self._actions = cfg.actions
+        self._n_act = len(cfg.actions)
+        self._i_straight = cfg.actions.index("straight")
+        bin_m = min(float(np.diff(g.range_edges_m).min()) for g in gs)
+        self._step_m = min(0.5 * bin_m, 0.5 * cfg.tube_radius_m)
+        n_r = gs[0].n_r
+        # Near-cell weight w_i = (I_x - i c_d) / I_x, i 0-based, broadcast over (az, el, r).
+        w = (n_r - np.arange(n_r) * cfg.c_d) / n_r
+        self._weights = tuple(np.broadcast_to(w, g.shape) for g in gs)
+        self._excluded = self._shared_centre_cells() if len(gs) == 2 else None
+        self._cache: OrderedDict[int, _Operator] = OrderedDict()
+        self._held: str | None = None
+        self._held_count = 0
+
+    # ------------------------------------------------------------ properties
+    @property
+    def config(self) -> DecisionConfig:
+        """The settings."""
+        return self._config
+
+    @property
+    def grids(self) -> tuple[PolarGrid, ...]:
+        """The grids actions are scored on."""
+        return self._grids
+
+    @property
+    def actions(self) -> tuple[str, ...]:
+        """Action names, in the configured order."""
+        return self._actions
+
+    @property
+    def ensemble(self) -> TrajectoryEnsemble:
+        """The trajectory draws (fixed at construction)."""
+        return self._ensemble
+
+    # ---------------------------------------------------------- operators
+    def _shared_centre_cells(self) -> npt.NDArray[np.bool_]:
+        """Vertical-grid cells in the horizontal grid's elevation sector (the centre beam)."""
+        h, v = self._grids
+        el_h = h.elevation_edges_rad
+        el_v = v.elevation_edges_rad
+        shared = (np.abs(el_v[:-1] - el_h[0]) < 1e-9) & (np.abs(el_v[1:] - el_h[-1]) < 1e-9)
+        mask = np.zeros(v.shape, dtype=bool)
+        mask[:, shared, :] = True
+        return mask.ravel()
+
+    def _key(self, speed_mps: float) -> int:
+        return round(speed_mps / self._config.speed_step_mps)
+
+    def _operator(self, key: int) -> _Operator:
+        op = self._cache.get(key)
+        if op is not None:
+            self._cache.move_to_end(key)
+            return op
+        cfg = self._config
+        speed = min(key * cfg.speed_step_mps, cfg.max_speed_mps)
+        ts = self._ensemble.at_speed(speed, horizon_s=cfg.horizon_s, step_m=self._step_m)
+        paths = ts.points_m.reshape(-1, *ts.points_m.shape[2:])
+        n_per = self._ensemble.n_per_action
+        act_of_row = np.repeat(np.array(self._actions), n_per)
+        rho = cfg.tube_radius_m
+        if len(self._grids) == 1:
+            matrix = swept_cell_operator(self._grids[0], paths, rho, self._step_m)
+        else:
+            h, v = self._grids
+            rows_h = np.isin(act_of_row, _PLANE_ACTIONS["horizontal"])
+            rows_v = np.isin(act_of_row, ("up", "down"))
+            a_h = swept_cell_operator(h, paths, rho, self._step_m, rows=rows_h)
+            a_v = swept_cell_operator(v, paths, rho, self._step_m, rows=rows_v)
+            a_v0 = swept_cell_operator(
+                v,
+                paths,
+                rho,
+                self._step_m,
+                rows=act_of_row == "straight",
+                excluded_cells=self._excluded,
+            )
+            matrix = sp.hstack((a_h, a_v + a_v0), format="csr")
+        matrix.sort_indices()
+        op = _Operator(matrix, ts)
+        self._cache[key] = op
+        while len(self._cache) > cfg.cache_size:
+            self._cache.popitem(last=False)
+        return op
+
+    def swept_operator(self, speed_mps: float) -> sp.csr_matrix:
+        """The 0/1 trajectory-by-cell operator used at a speed.
+
+        Rows are trajectories, action-major (``n_actions · n_trajectories``); columns are
+        the flat cells of the grids, concatenated in the order of ``grids``.
+        """
+        return self._operator(self._key(self._check_speed(speed_mps))).matrix
+
+    def trajectories(self, speed_mps: float) -> Mapping[str, npt.NDArray[np.float64]]:
+        """Sampled trajectory points per action at a speed, ``(n_trajectories, n_t, 3)`` (m).
+
+        Body frame (x fwd, y stbd, z down) of the current attitude; for plotting.
+        """
+        ts = self._operator(self._key(self._check_speed(speed_mps))).trajectories
+        return MappingProxyType({a: ts.points_m[k] for k, a in enumerate(self._actions)})
+
+    # -------------------------------------------------------------- choose
+    def _check_speed(self, speed_mps: float) -> float:
+        s = float(speed_mps)
+        if not math.isfinite(s) or s < 0.0:
+            raise InputError(f"speed_mps must be a finite number >= 0, got {speed_mps!r}")
+        if s > self._config.max_speed_mps * (1.0 + 1e-9):
+            raise InputError(
+                f"speed_mps = {s:g} exceeds config.max_speed_mps = {self._config.max_speed_mps:g}"
+            )
+        return s
+
+    def _log_free(self, probabilities: Sequence[npt.ArrayLike]) -> npt.NDArray[np.float64]:
+        if len(probabilities) != len(self._grids):
+            raise InputError(
+                f"probabilities must hold {len(self._grids)} array(s), one per grid "
+                f"({', '.join(g.kind for g in self._grids)}), got {len(probabilities)}"
+            )
+        parts = []
+        for g, w, p_in in zip(self._grids, self._weights, probabilities, strict=True):
+            p = np.asarray(p_in, dtype=np.float64)
+            if p.shape != g.shape and p.shape != (g.n_cells,):
+                raise InputError(
+                    f"probabilities of the {g.kind} grid must have shape {g.shape}, got {p.shape}"
+                )
+            lo, hi = p.min(), p.max()
+            if not (lo >= 0.0 and hi <= 1.0):
+                raise InputError(
+                    f"probabilities of the {g.kind} grid must lie in [0, 1], got range "
+                    f"[{lo!r}, {hi!r}]"
+                )
+            wp = np.minimum(w.ravel() * p.ravel(), _WP_MAX)
+            parts.append(np.log1p(-wp))
+        return parts[0] if len(parts) == 1 else np.concatenate(parts)
+
+    def collision_probabilities(
+        self, probabilities: Sequence[npt.ArrayLike], speed_mps: float
+    ) -> npt.NDArray[np.float64]:
+        """``P(x)`` of every trajectory, shape ``(n_actions, n_trajectories)``."""
+        op = self._operator(self._key(self._check_speed(speed_mps)))
+        log_free = op.matrix @ self._log_free(probabilities)
+        p_traj: npt.NDArray[np.float64] = np.clip(-np.expm1(log_free), 0.0, 1.0)
+        return p_traj.reshape(self._n_act, -1)
+
+    def _waypoint_cost(
+        self, ts: TrajectorySet, waypoint: tuple[float, float] | None
+    ) -> npt.NDArray[np.float64]:
+        if waypoint is None:
+            return np.zeros(self._n_act)
+        try:
+            yaw_w, pitch_w = (float(waypoint[0]), float(waypoint[1]))
+            ok = len(waypoint) == 2 and math.isfinite(yaw_w) and math.isfinite(pitch_w)
+        except (TypeError, ValueError, IndexError):
+            ok = False
+        if not ok:
+            raise InputError(
+                f"waypoint must be None or (yaw_rad, pitch_rad), two finite numbers, "
+                f"got {waypoint!r}"
+            )
+        th, ph = ts.final_yaw_rad, ts.final_pitch_rad
+        cos_angle = math.cos(pitch_w) * np.cos(ph) * (
+            math.cos(yaw_w) * np.cos(th) + math.sin(yaw_w) * np.sin(th)
+        ) + math.sin(pitch_w) * np.sin(ph)
+        angle = np.arccos(np.clip(cos_angle, -1.0, 1.0))
+        return np.asarray(self._config.waypoint_cost_c * angle.mean(axis=1))
+
+    def choose(
+        self,
+        probabilities: Sequence[npt.ArrayLike],
+        speed_mps: float,
+        waypoint: tuple[float, float] | None = None,
+    ) -> DecisionResult:
+        """Score every action on the map and apply the takeover rule.
+
+        Parameters
+        ----------
+        probabilities
+            Occupancy probability of every cell of each grid, one array per grid in the
+            order of ``grids``, each shaped ``grid.shape`` (or flat ``(grid.n_cells,)``),
+            values in [0, 1].
+        speed_mps
+            Speed through the water (m/s), in ``[0, config.max_speed_mps]``.
+        waypoint
+            Direction to the waypoint relative to the current forward axis,
+            ``(yaw_rad, pitch_rad)`` (yaw + to starboard, pitch + up), or None (no waypoint
+            cost).
+
+        Returns
+        -------
+        DecisionResult
+
+        Raises
+        ------
+        InputError
+            If the probabilities have the wrong number, shape or range, the speed is
+            negative, not finite or above ``max_speed_mps``, or the waypoint is malformed.
+        """
+        cfg = self._config
+        op = self._operator(self._key(self._check_speed(speed_mps)))
+        log_free = op.matrix @ self._log_free(probabilities)
+        p_traj = -np.expm1(log_free)
+        p_act = np.clip(p_traj.reshape(self._n_act, -1).mean(axis=1), 0.0, 1.0)
+        c0 = self._waypoint_cost(op.trajectories, waypoint)
+        i0 = self._i_straight
+        # False-alarm offset (paper, Decision Rule): C0^k - C0^0 for k != 0, C0^0 for k = 0.
+        loss_h0 = c0 - c0[i0] + cfg.manoeuvre_cost_cm
+        loss_h0[i0] = c0[i0]
+        risk = loss_h0 + cfg.collision_cost_c1 * p_act
+        best = self._actions[int(np.argmin(risk))]
+        p_by = dict(zip(self._actions, p_act.tolist(), strict=True))
+        takeover, action = self._takeover(p_by, best)
+        return DecisionResult(
+            action=action,
+            takeover=takeover,
+            best_action=best,
+            collision_probability=MappingProxyType(p_by),
+            expected_loss=MappingProxyType(dict(zip(self._actions, risk.tolist(), strict=True))),
+            waypoint_cost=MappingProxyType(dict(zip(self._actions, c0.tolist(), strict=True))),
+        )
+
+    # ----------------------------------------------------------- hysteresis
+    def _takeover(self, p: Mapping[str, float], best: str) -> tuple[bool, str]:
+        """The takeover state machine (see :meth:`reset` and the module notes).
+
+        HELM --P0 > tol--> AVOID(a*); AVOID stays while P0 > tol · release_factor or fewer
+        than ``hold_min_decisions`` decisions have passed since takeover; during the hold
+        it keeps its action unless that action's own risk exceeds tol, else follows a*.
+        """
+        cfg = self._config
+        p0 = p["straight"]
+        if self._held is None:
+            if p0 > cfg.risk_tolerance:
+                self._held, self._held_count = best, 1
+                return True, best
+            return False, "straight"
+        self._held_count += 1
+        in_hold = self._held_count <= cfg.hold_min_decisions
+        if not in_hold and p0 <= cfg.risk_tolerance * cfg.release_factor:
+            self._held, self._held_count = None, 0
+            return False, "straight"
+        if not (in_hold and p[self._held] <= cfg.risk_tolerance):
+            self._held = best
+        return True, self._held
+
+    def reset(self) -> None:
+        """Return control to the helm and forget the hysteresis state (keeps the cache)."""
+        self._held, self._held_count = None, 0
+
+    @property
+    def in_control(self) -> bool:
+        """Whether the avoider currently holds control (hysteresis state)."""
+        return self._held is not None
