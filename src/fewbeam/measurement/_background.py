@@ -61,7 +61,8 @@ def _clipped_mean(n: int, clip: float) -> float:
     """``E[min(Y, clip)]`` for ``Y`` the lower median of ``n`` exponentials scaled to mean 1."""
     k = (n + 1) // 2
     mu = _order_statistic_mean(n, k)
-    value, _ = quad(lambda y: _order_statistic_sf(y * mu, n, k), 0.0, clip)
+    # The survival function is below e**-40 beyond y = 40 for every n: integrate to there.
+    value, _ = quad(lambda y: _order_statistic_sf(y * mu, n, k), 0.0, min(clip, 40.0))
     return float(value)
 
 

@@ -127,9 +127,7 @@ def _sensitivity(
         s = np.asarray(sensitivity_db, dtype=np.float64)
     except (TypeError, ValueError) as exc:
         raise InputError(f"sensitivity_db must be numeric: {exc}") from None
-    if s.ndim == 1 and s.shape == (shape[0],):
-        s = s[:, np.newaxis]
-    elif not (s.ndim == 0 or s.shape == shape):
+    if not (s.ndim == 0 or s.shape in ((shape[0],), shape)):
         raise InputError(
             f"sensitivity_db must be a scalar, shape (n_beams,) = ({shape[0]},) or "
             f"(n_beams, n_bins) = {shape}, got shape {s.shape}"
@@ -138,8 +136,10 @@ def _sensitivity(
     if np.any(bad):
         where = tuple(int(i) for i in np.argwhere(bad)[0]) if s.ndim else ()
         raise InputError(
-            f"sensitivity_db must be finite and >= 0 dB, got {s[where]!r} at index {where}"
+            f"sensitivity_db must be finite and >= 0 dB, got {float(s[where])} at index {where}"
         )
+    if s.ndim == 1:
+        s = s[:, np.newaxis]
     return s
 
 
