@@ -65,7 +65,20 @@ def absorption_francois_garrison1982_terms(
 ) -> FrancoisGarrisonTerms:
     """Francois & Garrison (1982) absorption split into its three terms.
 
-    Same parameters and equations as :func:`absorption_francois_garrison1982`.
+    Same equations as :func:`absorption_francois_garrison1982`.
+
+    Parameters
+    ----------
+    frequency_hz
+        Acoustic frequency in Hz, >= 0. All inputs broadcast.
+    temperature_c
+        Temperature in °C, within -10..60.
+    salinity_ppt
+        Salinity in ppt, >= 0 (0: fresh water, only the pure-water term is left).
+    depth_m
+        Depth in m, >= 0.
+    ph
+        pH (default 8.0); acts on the boric acid term only.
 
     Returns
     -------
@@ -73,6 +86,11 @@ def absorption_francois_garrison1982_terms(
         ``boric_acid_db_per_km``, ``magnesium_sulphate_db_per_km``,
         ``pure_water_db_per_km`` and their sum ``total_db_per_km``, each broadcast to the
         inputs' shape (float for scalar inputs).
+
+    Raises
+    ------
+    InputError
+        As :func:`absorption_francois_garrison1982`.
 
     Examples
     --------
