@@ -1,0 +1,649 @@
+"""Read a ROS 2 bag (sqlite3 or MCAP, ours or someone else's) into a :class:`RunLog`.
+
+See ``docs/ros2.md`` for topic selection, image layouts, frames, how a geometry is built
+from beam directions, and what happens with truncated or corrupt bags.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import math
+import os
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass, field, replace
+from datetime import UTC, datetime
+from pathlib import Path
+from typing import Any, Literal
+
+import numpy as np
+import numpy.typing as npt
+
+from fewbeam.errors import FewbeamError, FileFormatError, InputError
+from fewbeam.io._bag_export import COV_DIAG, CUSTOM_DATA_KEY, sonar_to_body
+from fewbeam.io._geometry_from_bag import geometry_from_directions, match_geometry
+from fewbeam.io._mcap_scan import McapChannel, McapMessage, McapScanError, McapSchema, scan_mcap
+from fewbeam.io._rosmsgs import DECISION_TYPE, IMAGE_TYPE, ODOM_TYPE, typestore
+from fewbeam.io._runlog import (
+    NO_ACTION,
+    Avoidance,
+    Environment,
+    Navigation,
+    Provenance,
+    RawCounts,
+    RunLog,
+)
+from fewbeam.sonar import Beam, SonarGeometry
+
+__all__ = ["BagReadError", "import_bag"]
+
+Layout = Literal["range-major", "beam-major"]
+
+CODE_DTYPES = {
+    0: np.uint8,
+    1: np.int8,
+    2: np.uint16,
+    3: np.int16,
+    4: np.uint32,
+    5: np.int32,
+    6: np.uint64,
+    7: np.int64,
+    8: np.float32,
+    9: np.float64,
+}
+
+
+class BagReadError(FileFormatError):
+    """A bag is truncated or corrupt; ``partial`` holds the run read before the fault.
+
+    ``partial`` is ``None`` when nothing usable (no ping) was read.
+    """
+
+    def __init__(
+        self, message: str, *, path: str, position: str | None = None, partial: RunLog | None = None
+    ) -> None:
+        super().__init__(message, path=path, position=position)
+        self.partial = partial
+
+
+@dataclass
+class _Conn:
+    id: int
+    topic: str
+    msgtype: str
+
+
+@dataclass
+class _Fault:
+    index: int
+    last_ns: int | None
+    reason: str
+
+    @property
+    def position(self) -> str:
+        after = "before any message" if self.last_ns is None else f"after stamp {self.last_ns} ns"
+        return f"message {self.index} ({after})"
+
+
+@dataclass
+class _Collected:
+    ping_ns: list[int] = field(default_factory=list)
+    images: list[npt.NDArray[Any]] = field(default_factory=list)
+    dirs_sonar: npt.NDArray[np.float64] | None = None
+    ranges: npt.NDArray[np.float64] | None = None
+    dtype_code: int | None = None
+    tx: npt.NDArray[np.float64] | None = None
+    rx: npt.NDArray[np.float64] | None = None
+    frequency_hz: float = math.nan
+    sound_speed_mps: float = math.nan
+    nav: list[tuple[int, list[float]]] = field(default_factory=list)
+    decisions: list[tuple[int, Any]] = field(default_factory=list)
+
+
+# ------------------------------------------------------------------------------ sources
+def _storage_files(path: Path) -> list[Path]:
+    if path.is_dir():
+        return sorted([*path.glob("*.mcap"), *path.glob("*.db3")])
+    return [path]
+
+
+def _custom_from_yaml(path: Path) -> dict[str, Any]:
+    meta = path / "metadata.yaml" if path.is_dir() else path.parent / "metadata.yaml"
+    if not meta.is_file():
+        return {}
+    try:
+        from ruamel.yaml import YAML
+
+        doc = YAML(typ="safe").load(meta.read_text())
+        custom = doc["rosbag2_bagfile_information"].get("custom_data") or {}
+        return dict(custom)
+    except Exception:  # a foreign or damaged metadata file gives no custom data
+        return {}
+
+
+def _rosbags_source(
+    path: Path,
+) -> tuple[
+    list[_Conn], Callable[[list[int]], Iterator[tuple[int, int, bytes]]], dict[str, Any], Any
+]:
+    from rosbags.rosbag2 import Reader
+
+    reader = Reader(path)
+    try:
+        reader.open()
+    except BaseException:
+        with contextlib.suppress(Exception):
+            reader.close()
+        raise
+    conns = [_Conn(c.id, c.topic, c.msgtype) for c in reader.connections]
+    custom = getattr(getattr(reader, "storage", None), "metadata", None)
+    custom_data = dict(getattr(custom, "custom", None) or {})
+    if not custom_data:
+        custom_data = _custom_from_yaml(path)
+
+    def messages(selected: list[int]) -> Iterator[tuple[int, int, bytes]]:
+        wanted = [c for c in reader.connections if c.id in selected]
+        for conn, ns, raw in reader.messages(connections=wanted):
+            yield conn.id, ns, bytes(raw)
+
+    return conns, messages, custom_data, reader
+
+
+def _scan_source(
+    mcap: Path, bag: Path
+) -> tuple[list[_Conn], list[McapMessage], McapScanError | None, dict[str, Any]]:
+    schemas: dict[int, McapSchema] = {}
+    channels: dict[int, McapChannel] = {}
+    msgs: list[McapMessage] = []
+    fault: McapScanError | None = None
+    try:
+        for rec in scan_mcap(mcap):
+            if isinstance(rec, McapSchema):
+                schemas[rec.id] = rec
+            elif isinstance(rec, McapChannel):
+                channels[rec.id] = rec
+            else:
+                msgs.append(rec)
+    except McapScanError as exc:
+        fault = exc
+    conns = [
+        _Conn(c.id, c.topic, schemas[c.schema_id].name if c.schema_id in schemas else "")
+        for c in channels.values()
+    ]
+    return conns, msgs, fault, _custom_from_yaml(bag)
+
+
+# ------------------------------------------------------------------------------ topics
+def _choose(
+    conns: list[_Conn], msgtype: str, topic: str | None, label: str, path: Path, required: bool
+) -> list[int]:
+    listing = ", ".join(f"{c.topic} ({c.msgtype})" for c in conns) or "none"
+    if topic is not None:
+        ids = [c.id for c in conns if c.topic == topic]
+        if not ids:
+            raise FileFormatError(
+                f"no topic {topic!r} for {label}; topics: {listing}", path=str(path)
+            )
+        bad = {c.msgtype for c in conns if c.topic == topic} - {msgtype}
+        if bad:
+            raise FileFormatError(
+                f"topic {topic!r} carries {', '.join(sorted(bad))}, expected {msgtype}",
+                path=str(path),
+            )
+        return ids
+    topics = sorted({c.topic for c in conns if c.msgtype == msgtype})
+    if len(topics) > 1:
+        raise FileFormatError(
+            f"several {msgtype} topics for {label} ({', '.join(topics)}); choose one with "
+            f"{label}_topic=; topics: {listing}",
+            path=str(path),
+        )
+    if not topics:
+        if required:
+            raise FileFormatError(
+                f"no {msgtype} topic for {label}; topics: {listing}", path=str(path)
+            )
+        return []
+    return [c.id for c in conns if c.topic == topics[0]]
+
+
+# ----------------------------------------------------------------------------- decoding
+def _decode_image(msg: Any, col: _Collected, layout: Layout) -> None:
+    dirs = np.array([[v.x, v.y, v.z] for v in msg.beam_directions], dtype=np.float64)
+    ranges = np.asarray(msg.ranges, dtype=np.float64)
+    img = msg.image
+    n_beams, n_bins = dirs.shape[0], ranges.shape[0]
+    if n_beams == 0 or n_bins == 0:
+        raise ValueError(f"image has {n_beams} beam directions and {n_bins} ranges")
+    if int(img.beam_count) != n_beams:
+        raise ValueError(
+            f"image.beam_count {img.beam_count} differs from the {n_beams} beam directions"
+        )
+    if int(img.dtype) not in CODE_DTYPES:
+        raise ValueError(f"unknown image dtype code {img.dtype}")
+    dt = np.dtype(CODE_DTYPES[int(img.dtype)]).newbyteorder(">" if img.is_bigendian else "<")
+    raw = np.asarray(img.data, dtype=np.uint8).tobytes()
+    if len(raw) != n_beams * n_bins * dt.itemsize:
+        raise ValueError(
+            f"image data has {len(raw)} bytes, expected {n_beams} beams x "
+            f"{n_bins} bins x {dt.itemsize}"
+        )
+    flat = np.frombuffer(raw, dtype=dt).astype(dt.newbyteorder("="))
+    frame = (
+        flat.reshape(n_bins, n_beams).T
+        if layout == "range-major"
+        else flat.reshape(n_beams, n_bins)
+    )
+    if col.dirs_sonar is None:
+        col.dirs_sonar, col.ranges, col.dtype_code = dirs, ranges, int(img.dtype)
+        info = msg.ping_info
+        if len(info.tx_beamwidths) == n_beams and len(info.rx_beamwidths) == n_beams:
+            col.tx = np.asarray(info.tx_beamwidths, dtype=np.float64)
+            col.rx = np.asarray(info.rx_beamwidths, dtype=np.float64)
+        col.frequency_hz = float(info.frequency) or math.nan
+        col.sound_speed_mps = float(info.sound_speed) or math.nan
+    else:
+        assert col.ranges is not None
+        if (
+            dirs.shape != col.dirs_sonar.shape
+            or not np.array_equal(dirs, col.dirs_sonar)
+            or not np.array_equal(ranges, col.ranges)
+            or int(img.dtype) != col.dtype_code
+        ):
+            raise ValueError(
+                "the sonar layout (beam directions, ranges or dtype) changed "
+                "within the bag; import the parts separately"
+            )
+    col.images.append(np.ascontiguousarray(frame))
+
+
+def _euler_from_quaternion(q: tuple[float, float, float, float], enu: bool) -> tuple[float, ...]:
+    x, y, z, w = q
+    R = np.array(
+        [
+            [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+            [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+            [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+        ]
+    )
+    if enu:  # world ENU -> NED, body FLU -> FRD
+        Pw = np.array([[0.0, 1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, -1.0]])
+        Pb = np.diag([1.0, -1.0, -1.0])
+        R = Pw @ R @ Pb
+    roll = math.atan2(R[2, 1], R[2, 2])
+    pitch = -math.asin(max(-1.0, min(1.0, R[2, 0])))
+    yaw = math.atan2(R[1, 0], R[0, 0])
+    return roll, pitch, yaw
+
+
+def _decode_odometry(msg: Any, convention: str) -> list[float]:
+    enu = convention == "enu" or (
+        convention == "auto"
+        and not (
+            msg.header.frame_id.lower().endswith("ned")
+            or msg.child_frame_id.lower().endswith("frd")
+        )
+    )
+    p, o = msg.pose.pose.position, msg.pose.pose.orientation
+    lin, ang = msg.twist.twist.linear, msg.twist.twist.angular
+    pcov, tcov = np.asarray(msg.pose.covariance), np.asarray(msg.twist.covariance)
+    if enu:
+        pos = [p.y, p.x, -p.z]
+        vel = [lin.x, -lin.y, -lin.z]
+        rates = [-ang.y, -ang.z]
+    else:
+        pos = [p.x, p.y, p.z]
+        vel = [lin.x, lin.y, lin.z]
+        rates = [ang.y, ang.z]
+    q = (float(o.x), float(o.y), float(o.z), float(o.w))
+    if any(math.isnan(c) for c in q) or sum(c * c for c in q) == 0.0:
+        att = [math.nan] * 3
+    else:
+        att = list(_euler_from_quaternion(q, enu))
+    for k in range(3):
+        if pcov[COV_DIAG[3 + k]] == -1.0:
+            att[k] = math.nan
+        if pcov[COV_DIAG[k]] == -1.0:
+            pos[k] = math.nan
+        if tcov[COV_DIAG[k]] == -1.0:
+            vel[k] = math.nan
+    for k in range(2):
+        if tcov[COV_DIAG[4 + k]] == -1.0:
+            rates[k] = math.nan
+    # north, east, depth, roll, pitch, heading, speed, sway, heave, yaw_rate, pitch_rate
+    return [float(v) for v in (*pos, *att, *vel, rates[1], rates[0])]
+
+
+# -------------------------------------------------------------------------------- main
+def import_bag(
+    path: str | os.PathLike[str],
+    *,
+    image_topic: str | None = None,
+    odom_topic: str | None = None,
+    decision_topic: str | None = None,
+    layout: Layout = "range-major",
+    geometry: SonarGeometry | None = None,
+    on_error: Literal["raise", "keep"] = "raise",
+    odom_convention: Literal["auto", "ned", "enu"] = "auto",
+    direction_tol_rad: float = 1e-3,
+    time_offset_ns: int = 0,
+    provenance: Provenance | None = None,
+) -> RunLog:
+    """Read a ROS 2 bag into a run log.
+
+    Parameters
+    ----------
+    path
+        A bag directory (with ``metadata.yaml``) or a single ``.mcap`` / ``.db3`` file.
+    image_topic, odom_topic, decision_topic
+        Topics to read; ``None`` picks the one topic of the right type
+        (``ProjectedSonarImage``, ``Odometry``, ``AvoidanceDecision``). Odometry and
+        decisions are optional; images are required.
+    layout
+        Order of ``image.data``: ``"range-major"`` (element ``bin * beam_count + beam``,
+        fewbeam's and the design's convention) or ``"beam-major"`` (``beam * n_bins + bin``).
+        The data length cannot tell them apart, so it is an explicit choice.
+    geometry
+        Expected geometry: bag beams are matched to its beams by direction (within
+        ``direction_tol_rad``) and reordered to its order. Without it, a geometry stored by
+        fewbeam in the bag's custom data is used when it matches, else one is built from the
+        directions (``docs/ros2.md``).
+    on_error
+        On a truncated or corrupt bag: ``"raise"`` raises :class:`BagReadError` (its
+        ``partial`` holds the run read before the fault); ``"keep"`` returns that run with
+        the fault in ``provenance.notes``.
+    odom_convention
+        Frames of the odometry: ``"ned"`` (world NED, body FRD), ``"enu"`` (REP 103: world
+        ENU, body FLU, converted) or ``"auto"`` (NED when the frame id ends in ``ned`` or the
+        child frame id in ``frd``).
+    direction_tol_rad
+        Angle tolerance when matching beam directions.
+    time_offset_ns
+        Subtracted from every stamp before it becomes seconds.
+    provenance
+        Provenance of the result; default: the bag's fewbeam custom data, else a new one
+        whose source is ``path`` and whose creation time is the first message's stamp.
+
+    Raises
+    ------
+    FileFormatError
+        The bag cannot be opened, topics are missing or ambiguous (the message lists the
+        topics), the beams do not match ``geometry`` or cannot be mapped to fans.
+    BagReadError
+        A truncated or corrupt bag with ``on_error="raise"``; the message names the file and
+        the position (message index and the last good stamp).
+    """
+    if layout not in ("range-major", "beam-major"):
+        raise InputError(f"layout must be 'range-major' or 'beam-major', got {layout!r}")
+    if on_error not in ("raise", "keep"):
+        raise InputError(f"on_error must be 'raise' or 'keep', got {on_error!r}")
+    if odom_convention not in ("auto", "ned", "enu"):
+        raise InputError(f"odom_convention must be 'auto', 'ned' or 'enu', got {odom_convention!r}")
+    src = Path(path)
+    if not src.exists():
+        raise FileFormatError("no such bag", path=str(src))
+    store = typestore()
+
+    fault: _Fault | None = None
+    reader: Any = None
+    scanned: list[McapMessage] | None = None
+    scan_fault: McapScanError | None = None
+    try:
+        conns, messages, custom, reader = _rosbags_source(src)
+    except Exception as exc:  # rosbags raises ReaderError, OSError, sqlite/apsw errors, ...
+        mcaps = [f for f in _storage_files(src) if f.suffix == ".mcap"]
+        if not mcaps:
+            raise FileFormatError(
+                f"cannot open the bag: {exc}", path=str(src), position="open"
+            ) from None
+        conns, scanned, scan_fault, custom = _scan_source(mcaps[0], src)
+
+    try:
+        img_ids = _choose(conns, IMAGE_TYPE, image_topic, "image", src, required=True)
+        odom_ids = _choose(conns, ODOM_TYPE, odom_topic, "odom", src, required=False)
+        dec_ids = _choose(conns, DECISION_TYPE, decision_topic, "decision", src, required=False)
+        kinds = (
+            {i: IMAGE_TYPE for i in img_ids}
+            | {i: ODOM_TYPE for i in odom_ids}
+            | {i: DECISION_TYPE for i in dec_ids}
+        )
+        col = _Collected()
+        if scanned is not None:
+            stream: Iterator[tuple[int, int, bytes]] = (
+                (m.channel_id, m.log_time_ns, m.data) for m in scanned if m.channel_id in kinds
+            )
+        else:
+            stream = messages(list(kinds))
+        index, last_ns = 0, None
+        try:
+            for cid, ns, raw in stream:
+                try:
+                    msg = store.deserialize_cdr(raw, kinds[cid])
+                    stamp = _stamp_ns(msg, ns) - time_offset_ns
+                    if kinds[cid] == IMAGE_TYPE:
+                        _decode_image(msg, col, layout)
+                        col.ping_ns.append(stamp)
+                    elif kinds[cid] == ODOM_TYPE:
+                        col.nav.append((stamp, _decode_odometry(msg, odom_convention)))
+                    else:
+                        col.decisions.append((stamp, msg))
+                except Exception as exc:
+                    fault = _Fault(index, last_ns, f"message cannot be decoded: {exc}")
+                    break
+                index, last_ns = index + 1, ns
+        except Exception as exc:  # storage fault while iterating (corrupt page, ...)
+            fault = _Fault(index, last_ns, f"storage error: {exc}")
+        if fault is None and scan_fault is not None:
+            fault = _Fault(index, last_ns, f"file cut short or damaged: {scan_fault}")
+    finally:
+        if reader is not None:
+            reader.close()
+
+    fb = _fewbeam_custom(custom)
+    try:
+        log = _assemble(col, fb, src, geometry, direction_tol_rad, provenance)
+    except FileFormatError as exc:
+        if fault is not None:
+            raise BagReadError(
+                f"{fault.reason}; nothing usable was read before it ({exc})",
+                path=str(src),
+                position=fault.position,
+            ) from None
+        raise
+    if fault is not None:
+        note = f"import of {src} stopped at {fault.position}: {fault.reason}"
+        log = replace(log, provenance=replace(log.provenance, notes=(*log.provenance.notes, note)))
+        if on_error == "raise":
+            raise BagReadError(fault.reason, path=str(src), position=fault.position, partial=log)
+    return log
+
+
+def _stamp_ns(msg: Any, fallback: int) -> int:
+    st = msg.header.stamp
+    ns = int(st.sec) * 1_000_000_000 + int(st.nanosec)
+    return ns if ns or not fallback else fallback
+
+
+def _fewbeam_custom(custom: dict[str, Any]) -> dict[str, Any]:
+    text = custom.get(CUSTOM_DATA_KEY)
+    if not isinstance(text, str):
+        return {}
+    try:
+        doc = json.loads(text)
+    except json.JSONDecodeError:
+        return {}
+    return doc if isinstance(doc, dict) else {}
+
+
+def _section(doc: dict[str, Any], key: str) -> dict[str, Any]:
+    value = doc.get(key)
+    return value if isinstance(value, dict) else {}
+
+
+def _stored_geometry(fb: dict[str, Any]) -> SonarGeometry | None:
+    g = fb.get("geometry")
+    if not isinstance(g, dict):
+        return None
+    try:
+        beams = tuple(
+            Beam(
+                b["name"],
+                b["azimuth_rad"],
+                b["elevation_rad"],
+                b["azimuth_width_rad"],
+                b["elevation_width_rad"],
+                tuple(b["fans"]),
+            )
+            for b in g["beams"]
+        )
+        return SonarGeometry(
+            beams, g["n_bins"], g["max_range_m"], g["ping_interval_s"], g["contour_db"]
+        )
+    except (KeyError, TypeError, FewbeamError):
+        return None
+
+
+def _assemble(
+    col: _Collected,
+    fb: dict[str, Any],
+    src: Path,
+    geometry: SonarGeometry | None,
+    tol: float,
+    provenance: Provenance | None,
+) -> RunLog:
+    if not col.images:
+        raise FileFormatError("the bag holds no readable sonar image", path=str(src))
+    assert col.dirs_sonar is not None
+    assert col.ranges is not None
+    dirs_body = sonar_to_body(col.dirs_sonar)
+    notes: list[str] = []
+    order: npt.NDArray[np.int64] | None = None
+    if geometry is not None:
+        order = match_geometry(geometry, dirs_body, col.ranges, tol, src)
+        geom = geometry
+    else:
+        stored = _stored_geometry(fb)
+        if stored is not None:
+            try:
+                order = match_geometry(stored, dirs_body, col.ranges, tol, src)
+                geom = stored
+            except FileFormatError:
+                stored = None
+        if stored is None:
+            geom, note = geometry_from_directions(dirs_body, col.ranges, col.rx, col.tx, src)
+            notes.extend(note)
+    stack = np.stack(col.images)  # (n_pings, n_beams_bag, n_bins)
+    if order is not None:
+        stack = stack[:, order, :]
+    t_ping = np.array(col.ping_ns, dtype=np.int64)
+    sort = np.argsort(t_ping, kind="stable")
+    stack, t_ping = stack[sort], t_ping[sort]
+    level = counts = None
+    if stack.dtype.kind == "f":
+        level = stack.astype(np.float64)
+    else:
+        conv = _section(fb, "counts")
+        counts = RawCounts(stack, **{k: float(v) for k, v in conv.items()})
+
+    nav_sorted = sorted(col.nav, key=lambda x: x[0])
+    nav_t = np.array([n for n, _ in nav_sorted], dtype=np.int64) / 1e9
+    cols = np.array([v for _, v in nav_sorted], dtype=np.float64).reshape(len(nav_sorted), 11)
+    nav_names = (
+        "north_m",
+        "east_m",
+        "depth_m",
+        "roll_rad",
+        "pitch_rad",
+        "heading_rad",
+        "speed_mps",
+        "sway_mps",
+        "heave_mps",
+        "yaw_rate_rps",
+        "pitch_rate_rps",
+    )
+    navigation = Navigation(nav_t, **{n: cols[:, k] for k, n in enumerate(nav_names)})
+
+    avoidance = _avoidance(col, t_ping, fb, geom) if col.decisions else None
+    env = None
+    envd = fb.get("environment")
+    if isinstance(envd, dict):
+        env = Environment(**{k: (math.nan if v is None else float(v)) for k, v in envd.items()})
+    elif not (math.isnan(col.frequency_hz) and math.isnan(col.sound_speed_mps)):
+        env = Environment(sound_speed_mps=col.sound_speed_mps, frequency_hz=col.frequency_hz)
+
+    if provenance is None:
+        pd = fb.get("provenance")
+        if isinstance(pd, dict):
+            provenance = Provenance(
+                pd["fewbeam_version"],
+                pd["source"],
+                pd["created_utc"],
+                pd["configuration_json"],
+                pd["seed"],
+                tuple(pd["notes"]),
+            )
+        else:
+            first = int(t_ping[0]) if t_ping.size else 0
+            created = datetime.fromtimestamp(first / 1e9, tz=UTC).isoformat()
+            provenance = Provenance("", str(src), created)
+    provenance = replace(provenance, notes=(*provenance.notes, *notes))
+    return RunLog(
+        geom,
+        t_ping / 1e9,
+        navigation,
+        provenance,
+        level_db=level,
+        counts=counts,
+        environment=env,
+        avoidance=avoidance,
+    )
+
+
+def _avoidance(
+    col: _Collected, t_ping: npt.NDArray[np.int64], fb: dict[str, Any], geom: SonarGeometry
+) -> Avoidance:
+    names: list[str] = []
+    avd = _section(fb, "avoidance")
+    for n in avd.get("action_names", []):
+        names.append(str(n))
+    for _, msg in col.decisions:
+        for n in msg.action_names:
+            if n not in names:
+                names.append(str(n))
+    n_p, n_a = t_ping.size, len(names)
+    action = [NO_ACTION] * n_p
+    best = [NO_ACTION] * n_p
+    takeover = np.zeros(n_p, dtype=bool)
+    p = np.full((n_p, n_a), np.nan)
+    loss = np.full((n_p, n_a), np.nan)
+    health = np.zeros(n_p, dtype=np.uint32)
+    half = 0.5 * geom.ping_interval_s * 1e9
+    for ns, msg in col.decisions:
+        k = int(np.searchsorted(t_ping, ns))
+        cands = [j for j in (k - 1, k) if 0 <= j < n_p]
+        if not cands:
+            continue
+        j = min(cands, key=lambda c: abs(int(t_ping[c]) - ns))
+        if abs(int(t_ping[j]) - ns) > half:
+            continue
+        action[j], best[j] = str(msg.action), str(getattr(msg, "best_action", ""))
+        takeover[j] = bool(msg.takeover)
+        cols = [names.index(str(n)) for n in msg.action_names]
+        p[j, cols] = np.asarray(msg.collision_probability, dtype=np.float64)
+        loss[j, cols] = np.asarray(msg.expected_loss, dtype=np.float64)
+        health[j] = int(msg.health)
+    flags = tuple(str(f) for f in avd.get("health_flag_names", []))
+    high = int(np.bitwise_or.reduce(health, initial=0)).bit_length()
+    if high > len(flags):
+        flags = (*flags, *(f"bit{i}" for i in range(len(flags), high)))
+    return Avoidance(
+        tuple(names),
+        tuple(action),
+        takeover,
+        tuple(best),
+        p,
+        loss,
+        health,
+        flags,
+        str(avd.get("settings_json", "{}")),
+    )

@@ -1,0 +1,126 @@
+"""ROS 2 message definitions used by the bag export and import, as .msg text.
+
+``marine_acoustic_msgs`` is the package of the marine_msgs repository (UW-APL and
+partners, release 2.x for ROS 2); its definitions are written here from the published
+field lists so that rosbags can (de)serialise them without a ROS installation.
+``fewbeam_msgs/msg/AvoidanceDecision`` is fewbeam's own. The standard types
+(``std_msgs``, ``geometry_msgs``, ``nav_msgs``) come from rosbags' ROS 2 Humble store.
+"""
+
+from __future__ import annotations
+
+from functools import cache
+from typing import Any
+
+__all__ = [
+    "DECISION_MSG",
+    "DECISION_TYPE",
+    "IMAGE_TYPE",
+    "MSG_DEFINITIONS",
+    "ODOM_TYPE",
+    "typestore",
+]
+
+IMAGE_TYPE = "marine_acoustic_msgs/msg/ProjectedSonarImage"
+ODOM_TYPE = "nav_msgs/msg/Odometry"
+DECISION_TYPE = "fewbeam_msgs/msg/AvoidanceDecision"
+
+PING_INFO_MSG = """\
+# Center frequency of sonar in Hz
+# Set to 0 if unavailable
+float32 frequency
+
+# Speed of sound (m/s) used to calculate ranges;
+# Set to 0 if unavailable
+float32 sound_speed
+
+# Sonar reported beamwidths, in radians; may be empty if not reported
+float32[] tx_beamwidths
+float32[] rx_beamwidths
+"""
+
+SONAR_IMAGE_DATA_MSG = """\
+bool    is_bigendian
+
+uint32  DTYPE_UINT8 = 0
+uint32  DTYPE_INT8 = 1
+uint32  DTYPE_UINT16 = 2
+uint32  DTYPE_INT16 = 3
+uint32  DTYPE_UINT32 = 4
+uint32  DTYPE_INT32 = 5
+uint32  DTYPE_UINT64 = 6
+uint32  DTYPE_INT64 = 7
+uint32  DTYPE_FLOAT32 = 8
+uint32  DTYPE_FLOAT64 = 9
+
+uint32  dtype
+
+# the number of beams associated with the image
+uint32 beam_count
+
+# the pixel data
+uint8[] data
+"""
+
+PROJECTED_SONAR_IMAGE_MSG = """\
+# Single scan from an imaging sonar: Z forward in the plane of the fan, X up.
+# The header time is the time the ping was transmitted.
+std_msgs/Header header
+
+PingInfo ping_info
+
+geometry_msgs/Vector3[] beam_directions
+
+# Center of each range bin in meters.
+float32[] ranges
+
+SonarImageData image
+"""
+
+DECISION_MSG = """\
+# One decision of the fewbeam collision avoider (one per ping).
+# header.stamp: time of the ping the decision answers; header.frame_id: the vehicle body frame.
+std_msgs/Header header
+
+# Commanded action (one of action_names), or empty when the avoider made no decision.
+string action
+
+# Action of least posterior expected loss (one of action_names, or empty).
+string best_action
+
+# True when the avoider has control; false when the helm / waypoint guidance drives.
+bool takeover
+
+# The actions scored, in the order of the two arrays below.
+string[] action_names
+
+# P(collision | action), one per action name.
+float64[] collision_probability
+
+# Posterior expected loss of each action.
+float64[] expected_loss
+
+# Health bit field (meanings are listed in the bag's custom data, fewbeam.run_log).
+uint32 health
+"""
+
+#: Type name -> .msg text of every non-standard type the bags use.
+MSG_DEFINITIONS: dict[str, str] = {
+    "marine_acoustic_msgs/msg/PingInfo": PING_INFO_MSG,
+    "marine_acoustic_msgs/msg/SonarImageData": SONAR_IMAGE_DATA_MSG,
+    IMAGE_TYPE: PROJECTED_SONAR_IMAGE_MSG,
+    DECISION_TYPE: DECISION_MSG,
+}
+
+
+@cache
+def typestore() -> Any:
+    """A rosbags typestore with ROS 2 Humble's types plus :data:`MSG_DEFINITIONS`."""
+    from rosbags.typesys import Stores, get_types_from_msg, get_typestore
+
+    store = get_typestore(Stores.ROS2_HUMBLE)
+    types: dict[str, Any] = {}
+    for name, text in MSG_DEFINITIONS.items():
+        types.update(get_types_from_msg(text, name))
+    store.register(types)
+    return store
