@@ -1,0 +1,128 @@
+"""Settings of the motion model: quantisation, quadrature, combination rule, defaults."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Literal
+
+from fewbeam.errors import ConfigError
+
+__all__ = ["CombineRule", "MotionConfig"]
+
+CombineRule = Literal["sum", "union"]
+
+
+def _positive(name: str, value: object, *, allow_zero: bool = False) -> None:
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        raise ConfigError(f"must be a real number, got {type(value).__name__}", key=name)
+    ok = value >= 0.0 if allow_zero else value > 0.0
+    if not math.isfinite(value) or not ok:
+        what = "non-negative" if allow_zero else "positive"
+        raise ConfigError(f"must be a {what} finite number, got {value!r}", key=name)
+
+
+def _count(name: str, value: object, low: int = 1) -> None:
+    if isinstance(value, bool) or not isinstance(value, int) or value < low:
+        raise ConfigError(f"must be an integer >= {low}, got {value!r}", key=name)
+
+
+@dataclass(frozen=True)
+class MotionConfig:
+    """How the motion model discretises, caches and combines.
+
+    Parameters
+    ----------
+    displacement_step_m
+        Lattice step of the translation cache (m). A sampled displacement ``d = v tau`` is
+        rounded to the nearest lattice point per axis, so the displacement actually
+        applied is off by at most ``step / 2`` per axis; 5 mm is 2 % of the prototype's
+        22.8 cm bin and 0.05 m/s of velocity at a 0.1 s ping interval (see
+        ``docs/theory-map-motion.md`` for the measured effect).
+    quadrature_points
+        Angular quadrature nodes per destination cell, ``(azimuth, elevation)``: equal-weight
+        midpoints in azimuth and in sin(elevation), i.e. equal volume. The range direction is
+        integrated exactly (see :func:`fewbeam.motion.translation_operator`).
+    combine
+        ``"sum"``: the paper's clamped sum ``min(1, Σ w p)``; ``"union"``: the exact
+        independent union ``1 - Π (1 - w p)`` per velocity sample.
+    cache_size
+        Most translation operators kept per :class:`~fewbeam.motion.Propagator` (least
+        recently used dropped); also bounds the cache of velocity-averaged operators.
+    n_points
+        Samples per uncertain velocity component (Gauss–Hermite for normal, midpoints for
+        uniform) when a distribution is made from navigation data.
+    unknown_speed_low_mps, unknown_speed_high_mps
+        Surge speed is uniform on this interval when navigation gives none (m/s).
+    unknown_sway_std_mps, unknown_heave_std_mps
+        Sway and heave are normal about 0 with these spreads when unknown (m/s).
+    unknown_rate_std_rps
+        Yaw and pitch rates are normal about 0 with this spread when unknown (rad/s;
+        default 10 deg/s).
+    nav_speed_std_mps
+        Spread used for a velocity component that navigation gives without its std (m/s).
+    nav_rate_std_rps
+        Spread used for a rate that navigation gives without its std (rad/s; 1 deg/s).
+
+    Raises
+    ------
+    ConfigError
+        A value of the wrong type or sign, an unknown ``combine`` rule, or
+        ``unknown_speed_low_mps > unknown_speed_high_mps``.
+
+    Examples
+    --------
+    >>> MotionConfig().combine
+    'sum'
+    >>> MotionConfig(displacement_step_m=0.01).displacement_step_m
+    0.01
+    """
+
+    displacement_step_m: float = 0.005
+    quadrature_points: tuple[int, int] = (4, 4)
+    combine: CombineRule = "sum"
+    cache_size: int = 128
+    n_points: int = 3
+    unknown_speed_low_mps: float = 0.0
+    unknown_speed_high_mps: float = 2.5
+    unknown_sway_std_mps: float = 0.1
+    unknown_heave_std_mps: float = 0.1
+    unknown_rate_std_rps: float = math.radians(10.0)
+    nav_speed_std_mps: float = 0.1
+    nav_rate_std_rps: float = math.radians(1.0)
+
+    def __post_init__(self) -> None:
+        _positive("displacement_step_m", self.displacement_step_m)
+        qp = self.quadrature_points
+        if not isinstance(qp, tuple) or len(qp) != 2:
+            raise ConfigError(
+                f"must be a pair (azimuth, elevation) of node counts, got {qp!r}",
+                key="quadrature_points",
+            )
+        for q in qp:
+            _count("quadrature_points", q)
+        if self.combine not in ("sum", "union"):
+            raise ConfigError(f"must be 'sum' or 'union', got {self.combine!r}", key="combine")
+        _count("cache_size", self.cache_size)
+        _count("n_points", self.n_points)
+        for name in (
+            "unknown_speed_low_mps",
+            "unknown_speed_high_mps",
+        ):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
+                raise ConfigError(f"must be a finite number, got {v!r}", key=name)
+        if self.unknown_speed_low_mps > self.unknown_speed_high_mps:
+            raise ConfigError(
+                f"must not exceed unknown_speed_high_mps ({self.unknown_speed_high_mps!r}), "
+                f"got {self.unknown_speed_low_mps!r}",
+                key="unknown_speed_low_mps",
+            )
+        for name in (
+            "unknown_sway_std_mps",
+            "unknown_heave_std_mps",
+            "unknown_rate_std_rps",
+            "nav_speed_std_mps",
+            "nav_rate_std_rps",
+        ):
+            _positive(name, getattr(self, name), allow_zero=True)

@@ -1,0 +1,379 @@
+"""The propagator: translation then rotation of one grid's occupancy between pings."""
+
+from __future__ import annotations
+
+import math
+from collections import OrderedDict
+from collections.abc import Hashable
+from typing import Generic, TypeVar
+
+import numpy as np
+import numpy.typing as npt
+import scipy.sparse as sp
+
+from fewbeam.errors import InputError
+from fewbeam.map import PolarGrid
+from fewbeam.motion._config import MotionConfig
+from fewbeam.motion._distribution import Marginal, MotionDistribution
+from fewbeam.motion._rotation import sector_overlap
+from fewbeam.motion._translation import SparseOperator, ray_directions, translation_operator
+
+__all__ = ["Propagator"]
+
+K = TypeVar("K", bound=Hashable)
+V = TypeVar("V")
+Key3 = tuple[int, int, int]
+FArray = npt.NDArray[np.float64]
+
+
+class _LRU(Generic[K, V]):
+    """A bounded least-recently-used dictionary."""
+
+    def __init__(self, size: int) -> None:
+        self._size = size
+        self._d: OrderedDict[K, V] = OrderedDict()
+        self.hits = 0
+        self.misses = 0
+
+    def get(self, key: K) -> V | None:
+        value = self._d.get(key)
+        if value is None:
+            self.misses += 1
+            return None
+        self.hits += 1
+        self._d.move_to_end(key)
+        return value
+
+    def __contains__(self, key: object) -> bool:
+        return key in self._d
+
+    def put(self, key: K, value: V) -> None:
+        self._d[key] = value
+        self._d.move_to_end(key)
+        while len(self._d) > self._size:
+            self._d.popitem(last=False)
+
+    def __len__(self) -> int:
+        return len(self._d)
+
+
+def _check_scalar(name: str, value: object, low: float, high: float) -> float:
+    if isinstance(value, bool) or not isinstance(value, int | float | np.integer | np.floating):
+        raise InputError(f"{name} must be a real number, got {type(value).__name__}")
+    v = float(value)
+    if not (math.isfinite(v) and low <= v <= high):
+        raise InputError(f"{name} must be finite and within [{low}, {high}], got {v!r}")
+    return v
+
+
+class Propagator:
+    """Propagates one grid's occupancy probability over a ping interval [Motion Model].
+
+    Translation first, then rotation, as the paper decouples them::
+
+        p'_i = combine_m( W_im p_m ) + (1 - covered_i) · prior
+
+    with ``W`` the velocity-averaged overlap fractions (:func:`translation_operator`,
+    :func:`sector_overlap`) and ``covered_i = Σ_m W_im`` the part of destination cell ``i``
+    that in-map sources cover; the rest enters from outside the map and takes the prior.
+    ``combine="sum"`` is the paper's clamped sum ``min(1, Σ_m W_im p_m + ...)``, applied
+    once with the operator averaged over the velocity samples; ``combine="union"`` is the
+    independent union ``1 - (1 - (1 - covered_i) prior) Π_m (1 - W_im(v) p_m)`` for each
+    velocity sample ``v``, averaged over the samples.
+
+    Translation operators are cached per displacement rounded to the lattice
+    ``config.displacement_step_m`` (LRU, ``config.cache_size`` entries); for the sum rule
+    the velocity-averaged operator of a recurring set of samples is cached as well (built
+    the second time the same set is seen), so a ping costs one sparse product when the
+    distribution repeats and one per distinct lattice displacement when it changes. Rotation
+    weights are exact (interval overlaps) and cheap; their velocity averages are cached.
+
+    On a ``"horizontal"`` grid only yaw is applied and on a ``"vertical"`` grid only pitch:
+    each plane of the 2 x 2-D map is propagated in its own plane, as in the paper, since
+    its out-of-plane extent is the beam's own and has no neighbouring sector to exchange
+    with. A ``"3d"`` grid takes both.
+
+    Parameters
+    ----------
+    grid
+        The polar grid.
+    config
+        Motion settings (:class:`MotionConfig` defaults when ``None``).
+
+    Raises
+    ------
+    InputError
+        ``grid`` is not a :class:`PolarGrid` or ``config`` not a :class:`MotionConfig`.
+
+    Examples
+    --------
+    >>> from fewbeam.sonar import SonarGeometry
+    >>> grid = PolarGrid.from_geometry(SonarGeometry.single_beam(n_bins=8, max_range_m=8.0))
+    >>> prop = Propagator(grid)
+    >>> p = np.full(grid.shape, 1e-6); p[0, 0, 4] = 0.8          # something at 4..5 m
+    >>> d = MotionDistribution.normal([5.0, 0, 0, 0, 0], [0, 0, 0, 0, 0])
+    >>> out = prop.propagate(p, d, tau_s=0.2, prior=1e-6)       # 1 m closer
+    >>> int(out[0, 0].argmax()), round(float(out[0, 0].max()), 2)
+    (3, 0.8)
+    >>> bool(np.array_equal(prop.propagate(p, d, tau_s=0.0, prior=1e-6), p))
+    True
+    """
+
+    def __init__(self, grid: PolarGrid, config: MotionConfig | None = None) -> None:
+        if not isinstance(grid, PolarGrid):
+            raise InputError(f"grid must be a PolarGrid, got {type(grid).__name__}")
+        cfg = MotionConfig() if config is None else config
+        if not isinstance(cfg, MotionConfig):
+            raise InputError(f"config must be a MotionConfig, got {type(cfg).__name__}")
+        self._grid = grid
+        self._cfg = cfg
+        self._rays = ray_directions(grid, cfg.quadrature_points)
+        self._ops: _LRU[Key3, SparseOperator] = _LRU(cfg.cache_size)
+        self._mix: _LRU[tuple[tuple[Key3, float], ...], SparseOperator] = _LRU(cfg.cache_size)
+        self._seen: _LRU[tuple[tuple[Key3, float], ...], bool] = _LRU(4 * cfg.cache_size)
+        self._rot: _LRU[tuple[object, ...], FArray] = _LRU(cfg.cache_size)
+        self._use_yaw = grid.kind in ("3d", "horizontal")
+        self._use_pitch = grid.kind in ("3d", "vertical")
+
+    @property
+    def grid(self) -> PolarGrid:
+        """The polar grid."""
+        return self._grid
+
+    @property
+    def config(self) -> MotionConfig:
+        """The motion settings."""
+        return self._cfg
+
+    def cache_info(self) -> dict[str, int]:
+        """Sizes and hit/miss counts of the operator caches."""
+        return {
+            "translation_operators": len(self._ops),
+            "translation_hits": self._ops.hits,
+            "translation_misses": self._ops.misses,
+            "averaged_operators": len(self._mix),
+            "averaged_hits": self._mix.hits,
+            "rotation_entries": len(self._rot),
+        }
+
+    # -------------------------------------------------------------- operators
+    def lattice_key(self, displacement_m: npt.ArrayLike) -> Key3:
+        """Lattice point ``round(d / step)`` of a displacement (the cache key)."""
+        k = np.rint(np.asarray(displacement_m, dtype=np.float64) / self._cfg.displacement_step_m)
+        return (int(k[0]), int(k[1]), int(k[2]))
+
+    def translation_operator(self, key: Key3) -> SparseOperator:
+        """The cached operator of the lattice displacement ``key · step`` (built on a miss)."""
+        op = self._ops.get(key)
+        if op is None:
+            d = np.asarray(key, dtype=np.float64) * self._cfg.displacement_step_m
+            op = translation_operator(self._grid, d, self._cfg.quadrature_points, self._rays)
+            self._ops.put(key, op)
+        return op
+
+    def warm(self, distribution: MotionDistribution, tau_s: float) -> None:
+        """Build (and cache) the translation operators that ``distribution`` needs."""
+        for key in self._merged_keys(distribution, tau_s):
+            if key != (0, 0, 0):
+                self.translation_operator(key)
+
+    # ------------------------------------------------------------ validation
+    def _check(
+        self, probability: npt.ArrayLike, distribution: object, tau_s: object, prior: object
+    ) -> tuple[FArray, MotionDistribution, float, float]:
+        p = np.asarray(probability, dtype=np.float64)
+        if p.shape != self._grid.shape:
+            raise InputError(
+                f"probability must have the grid's shape {self._grid.shape}, got {p.shape}"
+            )
+        lo, hi = float(p.min()), float(p.max())
+        if not (lo >= 0.0 and hi <= 1.0):
+            raise InputError(
+                f"probability must be finite and within [0, 1], got range [{lo!r}, {hi!r}]"
+            )
+        if not isinstance(distribution, MotionDistribution):
+            raise InputError(
+                f"distribution must be a MotionDistribution, got {type(distribution).__name__}"
+            )
+        tau = _check_scalar("tau_s", tau_s, 0.0, math.inf)
+        pr = _check_scalar("prior", prior, 0.0, 1.0)
+        return p, distribution, tau, pr
+
+    # ----------------------------------------------------------- translation
+    def _merged_keys(self, distribution: MotionDistribution, tau_s: float) -> dict[Key3, float]:
+        d = distribution.translation_mps * tau_s
+        keys = np.rint(d / self._cfg.displacement_step_m).astype(np.int64)
+        merged: dict[Key3, float] = {}
+        for (a, b, c), w in zip(
+            keys.tolist(), distribution.translation_weights.tolist(), strict=True
+        ):
+            merged[(a, b, c)] = merged.get((a, b, c), 0.0) + w
+        return merged
+
+    def _translate(
+        self, p: FArray, distribution: MotionDistribution, tau_s: float, prior: float
+    ) -> FArray:
+        merged = self._merged_keys(distribution, tau_s)
+        zero = (0, 0, 0)
+        if set(merged) == {zero}:
+            return p.copy()
+        flat = p.reshape(-1)
+        if self._cfg.combine == "sum":
+            mix_key = tuple(sorted(merged.items()))
+            mixed = self._mix.get(mix_key)
+            x = flat - prior
+            if mixed is not None:
+                y = mixed.matrix @ x
+            else:
+                y = np.zeros_like(flat)
+                for key, w in merged.items():
+                    y += w * (x if key == zero else self.translation_operator(key).matrix @ x)
+                if mix_key in self._seen:
+                    self._mix.put(mix_key, self._average(merged))
+                else:
+                    self._seen.put(mix_key, True)
+            out = np.clip(prior + y, 0.0, 1.0)
+        else:
+            out = np.zeros_like(flat)
+            for key, w in merged.items():
+                if key == zero:
+                    out += w * flat
+                    continue
+                op = self.translation_operator(key)
+                m = op.matrix
+                with np.errstate(divide="ignore"):
+                    terms = np.log1p(-m.data * flat[m.indices])
+                acc = np.bincount(op.rows, weights=terms, minlength=flat.size)
+                out += w * (1.0 - (1.0 - (1.0 - op.covered) * prior) * np.exp(acc))
+            out = np.clip(out, 0.0, 1.0)
+        result: FArray = out.reshape(self._grid.shape)
+        return result
+
+    def _average(self, merged: dict[Key3, float]) -> SparseOperator:
+        n = self._grid.n_cells
+        total = sp.csr_matrix((n, n), dtype=np.float64)
+        for key, w in merged.items():
+            if key == (0, 0, 0):
+                total = total + w * sp.identity(n, dtype=np.float64, format="csr")
+            else:
+                total = total + w * self.translation_operator(key).matrix
+        return SparseOperator.from_csr(sp.csr_matrix(total))
+
+    # -------------------------------------------------------------- rotation
+    def _averaged_overlap(self, marginal: Marginal, tau_s: float, axis: int) -> FArray | None:
+        shifts = marginal.nodes * tau_s
+        if not np.any(shifts != 0.0):
+            return None
+        key = ("avg", axis, tau_s, marginal.key())
+        cached = self._rot.get(key)
+        if cached is not None:
+            return cached
+        out = self._overlap(axis, 0.0) * 0.0
+        for s, w in zip(shifts.tolist(), marginal.weights.tolist(), strict=True):
+            out += w * self._overlap(axis, s)
+        self._rot.put(key, out)
+        return out
+
+    def _overlap(self, axis: int, shift_rad: float) -> FArray:
+        if axis == 0:
+            return sector_overlap(self._grid.azimuth_edges_rad, shift_rad, "angle")
+        return sector_overlap(self._grid.elevation_edges_rad, shift_rad, "sine")
+
+    def _rotate(
+        self, p: FArray, distribution: MotionDistribution, tau_s: float, prior: float
+    ) -> FArray:
+        yaw = distribution.yaw_rate if self._use_yaw else Marginal.fixed(0.0)
+        pitch = distribution.pitch_rate if self._use_pitch else Marginal.fixed(0.0)
+        if not (np.any(yaw.nodes * tau_s != 0.0) or np.any(pitch.nodes * tau_s != 0.0)):
+            return p.copy()
+        n_az, n_el, n_r = self._grid.shape
+        if self._cfg.combine == "sum":
+            A = self._averaged_overlap(yaw, tau_s, 0)
+            E = self._averaged_overlap(pitch, tau_s, 1)
+            x = p - prior
+            if A is not None:
+                x = (A @ x.reshape(n_az, n_el * n_r)).reshape(n_az, n_el, n_r)
+            if E is not None:
+                x = np.matmul(E, x)
+            return np.clip(prior + x, 0.0, 1.0)
+        sect = p.reshape(n_az * n_el, n_r)
+        out = np.zeros_like(sect)
+        for a, wa in zip((yaw.nodes * tau_s).tolist(), yaw.weights.tolist(), strict=True):
+            for e, we in zip((pitch.nodes * tau_s).tolist(), pitch.weights.tolist(), strict=True):
+                out += wa * we * self._union_rotation_sample(sect, a, e, prior)
+        return np.clip(out, 0.0, 1.0).reshape(self._grid.shape)
+
+    def _union_rotation_sample(
+        self, sect: FArray, yaw: float, pitch: float, prior: float
+    ) -> FArray:
+        if yaw == 0.0 and pitch == 0.0:
+            return sect
+        W = np.kron(self._overlap(0, yaw), self._overlap(1, pitch))
+        dst, src = np.nonzero(W)
+        w = W[dst, src]
+        covered = W.sum(axis=1)
+        with np.errstate(divide="ignore"):
+            terms = np.log1p(-w[:, None] * sect[src])
+        acc = np.zeros_like(sect)
+        np.add.at(acc, dst, terms)
+        result: FArray = 1.0 - (1.0 - (1.0 - covered)[:, None] * prior) * np.exp(acc)
+        return result
+
+    # ------------------------------------------------------------ public API
+    def propagate_translation(
+        self,
+        probability: npt.ArrayLike,
+        distribution: MotionDistribution,
+        tau_s: float,
+        prior: float,
+    ) -> FArray:
+        """Translation step only; arguments and result as for :meth:`propagate`."""
+        p, dist, tau, pr = self._check(probability, distribution, tau_s, prior)
+        return self._translate(p, dist, tau, pr)
+
+    def propagate_rotation(
+        self,
+        probability: npt.ArrayLike,
+        distribution: MotionDistribution,
+        tau_s: float,
+        prior: float,
+    ) -> FArray:
+        """Rotation step only; arguments and result as for :meth:`propagate`."""
+        p, dist, tau, pr = self._check(probability, distribution, tau_s, prior)
+        return self._rotate(p, dist, tau, pr)
+
+    def propagate(
+        self,
+        probability: npt.ArrayLike,
+        distribution: MotionDistribution,
+        tau_s: float,
+        prior: float,
+    ) -> FArray:
+        """Occupancy probability after ``tau_s`` of motion drawn from ``distribution``.
+
+        Parameters
+        ----------
+        probability
+            Occupancy probability, shape ``grid.shape``, values in ``[0, 1]``.
+        distribution
+            Velocity distribution (body frame; m/s and rad/s).
+        tau_s
+            Time since the previous ping (s, ``>= 0``). Zero (or zero motion) is exactly
+            the identity.
+        prior
+            Probability given to the parts of cells that enter from outside the map.
+
+        Returns
+        -------
+        ndarray
+            New probabilities, shape ``grid.shape``, in ``[0, 1]``.
+
+        Raises
+        ------
+        InputError
+            ``probability`` of the wrong shape, non-finite or outside ``[0, 1]``;
+            ``distribution`` not a :class:`MotionDistribution`; ``tau_s`` negative or not
+            finite; ``prior`` outside ``[0, 1]``.
+        """
+        p, dist, tau, pr = self._check(probability, distribution, tau_s, prior)
+        return self._rotate(self._translate(p, dist, tau, pr), dist, tau, pr)
