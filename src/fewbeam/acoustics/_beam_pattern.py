@@ -56,8 +56,10 @@ def _sinc2(y: FloatArray) -> FloatArray:
 
 
 def _check_level(level_db: float, where: str) -> float:
-    level = float(as_float_array(level_db, "level_db", where, minimum=0.0, strict_minimum=True))
-    return level
+    level = as_float_array(level_db, "level_db", where, minimum=0.0, strict_minimum=True)
+    if level.ndim:
+        raise InputError(f"{where}: level_db must be a scalar in dB, got shape {level.shape}")
+    return float(level)
 
 
 @lru_cache(maxsize=256)

@@ -207,6 +207,7 @@ def test_rectangular_pattern_is_separable_sinc_squared() -> None:
         (lambda: piston_ka_from_beamwidth(0.0, 5.0, True), r"full_width_rad must be > 0 rad"),
         (lambda: piston_ka_from_beamwidth(3.5, 5.0, True), r"full_width_rad must be < 3.14159"),
         (lambda: piston_ka_from_beamwidth(0.2, -5.0), r"level_db must be > 0"),
+        (lambda: piston_ka_from_beamwidth(0.2, [3.0, 5.0]), r"level_db must be a scalar in dB"),
         (lambda: piston_directivity_index_db(-1.0), r"piston_directivity_index_db: ka"),
         (lambda: equivalent_two_way_beam_angle_sr(0.0), r"equivalent_two_way_beam_angle_sr: ka"),
         (lambda: equivalent_two_way_beam_width_rad(-2.0), r"equivalent_two_way_beam_width_rad"),
