@@ -19,7 +19,7 @@ mean ``Σ_{j=n-k+1}^{n} 1/j`` (Rényi's representation); the lower median is ``k
 Why it does not learn an obstacle: an echo one or two bins long is a minority of the five
 samples of the median, so it hardly moves the median at all; a longer echo is clipped to
 6 dB above the estimate, so each ping can raise the estimate by at most a factor
-``1 + α (c/κ - 1)`` (0.24 dB at τ = 5 s and 10 pings/s). A target approaching at
+``1 + α (c/κ - 1)`` (0.25 dB at τ = 5 s and 10 pings/s). A target approaching at
 1.5 m/s crosses a 0.23 m bin in 0.15 s, so no bin sees it for more than a few pings.
 A target holding its range (a wall alongside) is learnt after one to two time constants:
 the caller must then ``exclude`` the cells the map believes occupied.
@@ -33,7 +33,6 @@ from dataclasses import dataclass
 
 import numpy as np
 import numpy.typing as npt
-from numpy.lib.stride_tricks import sliding_window_view
 from scipy.integrate import quad
 
 from fewbeam.errors import ConfigError, InputError
@@ -109,8 +108,9 @@ class BackgroundEstimator:
         against the minutes over which reverberation changes with depth and altitude.
     clip_db
         One-sided clip of a sample above the current estimate (dB, > 0). Default 6 dB:
-        an H0 sample exceeds it with probability below 1 %, so clipping costs little
-        efficiency, while an echo 20 dB above the background counts as only 6 dB.
+        a single Rayleigh-faded H0 sample exceeds it with probability 1.9 % (the median
+        of five far more rarely), so clipping costs little efficiency, while an echo 20 dB
+        above the background counts as only 6 dB.
     smoothing_half_width_bins
         ``h`` of the running median along range (bins, >= 0): ``2h + 1`` samples.
     min_pings
@@ -194,10 +194,23 @@ class BackgroundEstimator:
         # Tables indexed by the number of usable samples in a window (0 .. w).
         n = np.arange(w + 1)
         self._rank = np.maximum((n + 1) // 2 - 1, 0)  # 0-based index of the lower median
-        self._median_mean = np.array(
-            [math.nan] + [_order_statistic_mean(m, (m + 1) // 2) for m in range(1, w + 1)]
+        self._inv_median_mean = np.array(
+            [math.nan] + [1.0 / _order_statistic_mean(m, (m + 1) // 2) for m in range(1, w + 1)]
         )
-        self._kappa = np.array([math.nan] + [_clipped_mean(m, self._clip) for m in range(1, w + 1)])
+        self._inv_kappa = np.array(
+            [math.nan] + [1.0 / _clipped_mean(m, self._clip) for m in range(1, w + 1)]
+        )
+        i = np.arange(self.n_bins)
+        h = self.smoothing_half_width_bins
+        full = np.minimum(i + h, self.n_bins - 1) - np.maximum(i - h, 0) + 1
+        # Tables for the common case of a ping whose samples are all usable.
+        self._n_used_full = np.ascontiguousarray(np.broadcast_to(full, (self.n_beams, self.n_bins)))
+        self._partial_full = np.nonzero(self._n_used_full != w)
+        self._inv_median_mean_full = self._inv_median_mean[self._n_used_full]
+        self._inv_kappa_full = self._inv_kappa[self._n_used_full]
+        self._pad = np.full(
+            (self.n_beams, self.n_bins + 2 * self.smoothing_half_width_bins), np.inf
+        )
         self.reset()
 
     # ------------------------------------------------------------------ state
@@ -261,9 +274,7 @@ class BackgroundEstimator:
         t = float(t_s)
         if self._n_pings and not t > self._t_last:
             raise InputError(f"t_s must increase from ping to ping: got {t} after {self._t_last}")
-        usable = np.isfinite(z)
-        with np.errstate(invalid="ignore"):
-            usable &= (z >= self.min_level_db) & (z <= self.max_level_db)
+        usable = (z >= self.min_level_db) & (z <= self.max_level_db)  # False for NaN
         if exclude is not None:
             usable &= ~self._check_exclude(exclude)
         if self._n_pings and t - self._t_last > self.max_gap_s:
@@ -273,28 +284,55 @@ class BackgroundEstimator:
         else:
             alpha = 1.0
             self._t_start = t
-        sample, n_used = self._smoothed_intensity(np.where(usable, z, np.nan))
-        fresh = usable & (self._counts == 0)
-        old = usable & ~fresh
-        if np.any(old):
-            m = self._mean[old]
-            gain = np.maximum(alpha, 1.0 / (self._counts[old] + 1.0))
-            y = np.minimum(sample[old], self._clip * m) / self._kappa[n_used[old]]
-            self._mean[old] = m + gain * (y - m)
-        self._mean[fresh] = sample[fresh]
-        self._counts[usable] += 1
+        sample, n_used = self._smoothed_intensity(z, usable)
+        m = self._mean
+        inv_kappa = self._inv_kappa_full if n_used is self._n_used_full else self._inv_kappa[n_used]
+        with np.errstate(invalid="ignore"):  # NaN in cells that are not updated
+            if self._counts.min() + 1.0 >= 1.0 / alpha:
+                gain: float | FloatArray = alpha
+            else:
+                gain = np.maximum(alpha, 1.0 / (self._counts + 1.0))
+            y = np.minimum(sample, self._clip * m) * inv_kappa
+            blended = m + gain * (y - m)
+        old = usable & (self._counts > 0)
+        self._mean = np.where(old, blended, np.where(usable, sample, m))
+        self._counts += usable
         self._n_pings += 1
         self._t_last = t
 
-    def _smoothed_intensity(self, z: FloatArray) -> tuple[FloatArray, IntArray]:
-        """Bias-corrected running lower median along range, as intensity; and its count."""
+    def _smoothed_intensity(self, z: FloatArray, usable: BoolArray) -> tuple[FloatArray, IntArray]:
+        """Bias-corrected running lower median along range, as intensity; and its count.
+
+        Unusable samples become ``+inf`` so that they sort last. Where all ``2h + 1``
+        samples of a window are usable, the median comes from an element-wise min/max
+        selection network over the shifted copies; the other cells (the ends of each
+        beam, the neighbours of unusable samples) sort their few windows directly.
+        """
         h = self.smoothing_half_width_bins
-        padded = np.pad(z, ((0, 0), (h, h)), constant_values=np.nan)
-        win = np.sort(sliding_window_view(padded, 2 * h + 1, axis=1), axis=-1)  # NaN last
-        n_used = np.count_nonzero(~np.isnan(win), axis=-1)
-        med = np.take_along_axis(win, self._rank[n_used][..., np.newaxis], axis=-1)[..., 0]
-        with np.errstate(invalid="ignore"):
-            return np.power(10.0, med / 10.0) / self._median_mean[n_used], n_used
+        w = 2 * h + 1
+        n = self.n_bins
+        pad = self._pad
+        np.copyto(pad[:, h : h + n], np.where(usable, z, np.inf))
+        rows = [pad[:, j : j + n] for j in range(w)]
+        med = _median_of_rows(rows)
+        if usable.all():
+            n_used = self._n_used_full
+            beam, bin_ = self._partial_full
+            scale = self._inv_median_mean_full
+        else:
+            ok = np.isfinite(pad)
+            n_used = np.zeros((self.n_beams, n), dtype=np.int64)
+            for j in range(w):
+                n_used += ok[:, j : j + n]
+            beam, bin_ = np.nonzero(n_used != w)
+            scale = self._inv_median_mean[n_used]
+        if beam.size:
+            win = pad[beam[:, np.newaxis], bin_[:, np.newaxis] + np.arange(w)]
+            win.sort(axis=1)
+            med[beam, bin_] = win[np.arange(beam.size), self._rank[n_used[beam, bin_]]]
+        with np.errstate(over="ignore", invalid="ignore"):  # +inf where nothing is usable
+            out = np.exp(med * (math.log(10.0) / 10.0)) * scale
+        return out, n_used
 
     def _check_levels(self, level_db: npt.ArrayLike) -> FloatArray:
         if np.iscomplexobj(np.asarray(level_db)):
@@ -318,6 +356,29 @@ class BackgroundEstimator:
                 f"got {ex.dtype} {ex.shape}"
             )
         return ex
+
+
+def _median_of_rows(rows: list[FloatArray]) -> FloatArray:
+    """Element-wise median of an odd number of equally shaped arrays (a new array)."""
+    w = len(rows)
+    if w == 1:
+        return rows[0].copy()
+    if w == 3:
+        a, b, c = rows
+        return np.maximum(np.minimum(a, b), np.minimum(np.maximum(a, b), c))
+    if w == 5:  # f = max(min(a,b), min(c,d)), g = min(max(a,b), max(c,d)), median3(e, f, g)
+        a, b, c, d, e = rows
+        f = np.maximum(np.minimum(a, b), np.minimum(c, d))
+        g = np.minimum(np.maximum(a, b), np.maximum(c, d))
+        return np.maximum(np.minimum(f, g), np.minimum(np.maximum(f, g), e))
+    stack = np.stack(rows)  # odd-even transposition sort, w rounds
+    for r in range(w):
+        lo, hi = stack[r % 2 : w - 1 : 2], stack[r % 2 + 1 : w : 2]
+        low = np.minimum(lo, hi)
+        np.maximum(lo, hi, out=hi)
+        lo[...] = low
+    middle: FloatArray = stack[w // 2].copy()
+    return middle
 
 
 def _is_real(value: object) -> bool:

@@ -208,9 +208,8 @@ def log_likelihood_ratio(
     delta = _sensitivity(sensitivity_db, model, z.shape)
 
     missing = np.isnan(z)
-    with np.errstate(invalid="ignore"):
-        in_bounds = (z >= model.min_level_db) & (z <= model.max_level_db)
-    out_of_range = ~missing & ~in_bounds
+    in_bounds = (z >= model.min_level_db) & (z <= model.max_level_db)  # False for NaN
+    out_of_range = ~(missing | in_bounds)
     no_background = in_bounds & np.isnan(mu0)
     valid = in_bounds & ~no_background
     if model.saturation_db is None:
@@ -218,15 +217,16 @@ def log_likelihood_ratio(
         z_eff = z
     else:
         saturated = valid & (z >= model.saturation_db)
-        z_eff = np.where(saturated, model.saturation_db, z)
-    d = np.where(valid, z_eff, 0.0) - np.where(valid, mu0, 0.0)
+        z_eff = np.minimum(z, model.saturation_db)  # NaN stays NaN
+    with np.errstate(invalid="ignore"):  # NaN and inf - inf where the sample is not valid
+        d = z_eff - mu0
     np.clip(d, -_MAX_DIFF_DB, _MAX_DIFF_DB, out=d)
 
     if model.family == "exponential":
         log_r = delta * _LN10_OVER_10
         gain = -np.expm1(-log_r)  # 1 - 1/r
-        x = np.power(10.0, d / 10.0)
-        llr = x * gain - np.where(saturated, 0.0, log_r)
+        llr = np.exp(d * _LN10_OVER_10) * gain
+        llr -= np.where(saturated, 0.0, log_r) if model.saturation_db is not None else log_r
     else:
         sigma = model.lognormal_sigma_db
         u0 = (d - model.lognormal_mean_offset_db) / sigma
@@ -235,8 +235,8 @@ def log_likelihood_ratio(
         if np.any(saturated):
             us, ds = u0[saturated], dd[saturated]
             llr[saturated] = log_ndtr(ds - us) - log_ndtr(-us)
-    llr = np.clip(llr, -model.max_abs_llr, model.max_abs_llr)
-    llr[~valid] = 0.0
+    np.clip(llr, -model.max_abs_llr, model.max_abs_llr, out=llr)
+    llr = np.where(valid, llr, 0.0)
     for a in (llr, valid, missing, saturated, out_of_range, no_background):
         _readonly(a)
     return MeasurementResult(llr, valid, missing, saturated, out_of_range, no_background)
