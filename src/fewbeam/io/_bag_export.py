@@ -64,7 +64,7 @@ def body_to_sonar(v_body: npt.ArrayLike) -> npt.NDArray[np.float64]:
     >>> body_to_sonar([1.0, 0.0, 0.0]).tolist()   # forward is +Z
     [-0.0, 0.0, 1.0]
     >>> body_to_sonar([0.0, 0.0, -1.0]).tolist()  # up is +X
-    [1.0, 0.0, -0.0]
+    [1.0, 0.0, 0.0]
     """
     v = np.asarray(v_body, dtype=np.float64)
     return np.stack([-v[..., 2], v[..., 1], v[..., 0]], axis=-1)

@@ -326,7 +326,7 @@ def import_bag(
     on_error: Literal["raise", "keep"] = "raise",
     odom_convention: Literal["auto", "ned", "enu"] = "auto",
     direction_tol_rad: float = 1e-3,
-    time_offset_ns: int = 0,
+    time_offset_ns: int | Literal["first"] = 0,
     provenance: Provenance | None = None,
 ) -> RunLog:
     """Read a ROS 2 bag into a run log.
@@ -359,7 +359,9 @@ def import_bag(
     direction_tol_rad
         Angle tolerance when matching beam directions.
     time_offset_ns
-        Subtracted from every stamp before it becomes seconds.
+        Subtracted from every stamp (ns) before it becomes seconds; ``"first"`` subtracts
+        the earliest stamp read, so that times from a UNIX-epoch recording keep sub-microsecond
+        resolution in float64 seconds.
     provenance
         Provenance of the result; default: the bag's fewbeam custom data, else a new one
         whose source is ``path`` and whose creation time is the first message's stamp.
@@ -419,7 +421,7 @@ def import_bag(
             for cid, ns, raw in stream:
                 try:
                     msg = store.deserialize_cdr(raw, kinds[cid])
-                    stamp = _stamp_ns(msg, ns) - time_offset_ns
+                    stamp = _stamp_ns(msg, ns)
                     if kinds[cid] == IMAGE_TYPE:
                         _decode_image(msg, col, layout)
                         col.ping_ns.append(stamp)
@@ -441,7 +443,7 @@ def import_bag(
 
     fb = _fewbeam_custom(custom)
     try:
-        log = _assemble(col, fb, src, geometry, direction_tol_rad, provenance)
+        log = _assemble(col, fb, src, geometry, direction_tol_rad, provenance, time_offset_ns)
     except FileFormatError as exc:
         if fault is not None:
             raise BagReadError(
@@ -510,6 +512,7 @@ def _assemble(
     geometry: SonarGeometry | None,
     tol: float,
     provenance: Provenance | None,
+    offset_ns: int | str,
 ) -> RunLog:
     if not col.images:
         raise FileFormatError("the bag holds no readable sonar image", path=str(src))
@@ -535,7 +538,10 @@ def _assemble(
     stack = np.stack(col.images)  # (n_pings, n_beams_bag, n_bins)
     if order is not None:
         stack = stack[:, order, :]
-    t_ping = np.array(col.ping_ns, dtype=np.int64)
+    stamps = [*col.ping_ns, *(n for n, _ in col.nav), *(n for n, _ in col.decisions)]
+    first_ns = min(stamps)
+    off = first_ns if offset_ns == "first" else int(offset_ns)
+    t_ping = np.array(col.ping_ns, dtype=np.int64) - off
     sort = np.argsort(t_ping, kind="stable")
     stack, t_ping = stack[sort], t_ping[sort]
     level = counts = None
@@ -546,7 +552,7 @@ def _assemble(
         counts = RawCounts(stack, **{k: float(v) for k, v in conv.items()})
 
     nav_sorted = sorted(col.nav, key=lambda x: x[0])
-    nav_t = np.array([n for n, _ in nav_sorted], dtype=np.int64) / 1e9
+    nav_t = (np.array([n for n, _ in nav_sorted], dtype=np.int64) - off) / 1e9
     cols = np.array([v for _, v in nav_sorted], dtype=np.float64).reshape(len(nav_sorted), 11)
     nav_names = (
         "north_m",
@@ -563,7 +569,7 @@ def _assemble(
     )
     navigation = Navigation(nav_t, **{n: cols[:, k] for k, n in enumerate(nav_names)})
 
-    avoidance = _avoidance(col, t_ping, fb, geom) if col.decisions else None
+    avoidance = _avoidance(col, t_ping, fb, geom, off) if col.decisions else None
     env = None
     envd = fb.get("environment")
     if isinstance(envd, dict):
@@ -583,8 +589,7 @@ def _assemble(
                 tuple(pd["notes"]),
             )
         else:
-            first = int(t_ping[0]) if t_ping.size else 0
-            created = datetime.fromtimestamp(first / 1e9, tz=UTC).isoformat()
+            created = datetime.fromtimestamp(first_ns / 1e9, tz=UTC).isoformat()
             provenance = Provenance("", str(src), created)
     provenance = replace(provenance, notes=(*provenance.notes, *notes))
     return RunLog(
@@ -600,7 +605,11 @@ def _assemble(
 
 
 def _avoidance(
-    col: _Collected, t_ping: npt.NDArray[np.int64], fb: dict[str, Any], geom: SonarGeometry
+    col: _Collected,
+    t_ping: npt.NDArray[np.int64],
+    fb: dict[str, Any],
+    geom: SonarGeometry,
+    off: int,
 ) -> Avoidance:
     names: list[str] = []
     avd = _section(fb, "avoidance")
@@ -618,7 +627,8 @@ def _avoidance(
     loss = np.full((n_p, n_a), np.nan)
     health = np.zeros(n_p, dtype=np.uint32)
     half = 0.5 * geom.ping_interval_s * 1e9
-    for ns, msg in col.decisions:
+    for raw_ns, msg in col.decisions:
+        ns = raw_ns - off
         k = int(np.searchsorted(t_ping, ns))
         cands = [j for j in (k - 1, k) if 0 <= j < n_p]
         if not cands:

@@ -444,7 +444,10 @@ def write_run_log(path: str | os.PathLike[str], log: RunLog) -> Path:
     if not isinstance(log, RunLog):
         raise TypeError(f"write_run_log needs a RunLog, got {type(log).__name__}")
     dest = Path(path)
-    fd, tmp_name = tempfile.mkstemp(prefix=f".{dest.name}.", suffix=".tmp", dir=dest.parent)
+    try:
+        fd, tmp_name = tempfile.mkstemp(prefix=f".{dest.name}.", suffix=".tmp", dir=dest.parent)
+    except OSError as exc:
+        raise FileFormatError(f"cannot write run log: {exc}", path=str(dest)) from exc
     os.close(fd)
     tmp = Path(tmp_name)
     try:
