@@ -102,7 +102,7 @@ def test_cells_entering_the_field_of_view_take_the_prior_never_free(
     # along direction n that is rho > R - n·d (d = speed tau forward), in volume measure
     r_lo, r_hi = grid.range_edges_m[-2], grid.range_edges_m[-1]
     along = np.cos(grid.azimuth_centres_rad)[:, None] * np.cos(grid.elevation_centres_rad)
-    cut = r_hi - speed * tau * along
+    cut = np.maximum(r_hi - speed * tau * along, r_lo)
     entering = (r_hi**3 - cut**3) / (r_hi**3 - r_lo**3)
     far = out[..., -1]
     assert np.all(far > 0.0)
