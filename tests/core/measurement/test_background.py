@@ -253,3 +253,26 @@ def test_update_errors() -> None:
     ):
         est.update(z, 1.0)
     assert est.state.n_pings == 1  # a rejected ping changes nothing
+
+
+@pytest.mark.parametrize("h", [0, 1, 2, 3])
+@pytest.mark.parametrize("n_bins", [1, 4, 23])
+@pytest.mark.parametrize("nan_fraction", [0.0, 0.3])
+def test_running_median_matches_loop(h: int, n_bins: int, nan_fraction: float) -> None:
+    rng = np.random.default_rng(h * 100 + n_bins)
+    est = BackgroundEstimator(3, n_bins, smoothing_half_width_bins=h)
+    z = rng.uniform(40.0, 80.0, (3, n_bins))
+    z[rng.uniform(size=z.shape) < nan_fraction] = np.nan
+    usable = np.isfinite(z)
+    got, n_used = est._smoothed_intensity(z, usable)
+    for b in range(3):
+        for i in range(n_bins):
+            window = z[b, max(0, i - h) : i + h + 1]
+            window = np.sort(window[np.isfinite(window)])
+            assert n_used[b, i] == window.size
+            if window.size == 0:
+                assert np.isnan(got[b, i])
+                continue
+            k = (window.size + 1) // 2  # lower median, 1-based rank
+            expected = 10 ** (window[k - 1] / 10) / _order_statistic_mean(window.size, k)
+            assert got[b, i] == pytest.approx(expected, rel=1e-12)
