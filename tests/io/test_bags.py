@@ -392,3 +392,23 @@ def test_export_negative_time_needs_offset(tmp_path: Path) -> None:
     bag = export_bag(early, tmp_path / "bag", time_offset_ns=10**9)
     back = import_bag(bag, time_offset_ns=10**9)
     np.testing.assert_allclose(back.ping_time_s, early.ping_time_s, atol=1e-9)
+
+
+def test_fan_widths_from_unequal_centres() -> None:
+    from fewbeam.io._geometry_from_bag import fan_widths_from_centres
+
+    w = np.degrees(fan_widths_from_centres(np.radians([-35.0, -15.0, 0.0, 15.0, 35.0])))
+    np.testing.assert_allclose(w, [22.0, 18.0, 12.0, 18.0, 22.0], atol=1e-9)
+    c = np.radians([-35.0, -15.0, 0.0, 15.0, 35.0])
+    wr = np.radians(w)
+    np.testing.assert_allclose(c[:-1] + wr[:-1] / 2, c[1:] - wr[1:] / 2, atol=1e-12)  # tiles
+
+
+def test_built_cross_geometry(tmp_path: Path) -> None:
+    order = list(range(9))
+    _write_foreign(tmp_path / "bag", "range-major", beam_order=order)
+    log = import_bag(tmp_path / "bag")
+    g = log.geometry
+    assert g.beam_names == ("H-2", "H-1", "C", "H+1", "H+2", "V-2", "V-1", "V+1", "V+2")
+    assert g.beams[2].fans == ("H", "V")
+    assert g.horizontal_fan_indices == (0, 1, 2, 3, 4)
