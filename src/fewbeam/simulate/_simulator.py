@@ -1,0 +1,577 @@
+"""Ping synthesis: echoes, reverberation, noise and fading (private module)."""
+
+from __future__ import annotations
+
+import math
+from collections import OrderedDict
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+import numpy.typing as npt
+
+from fewbeam.acoustics import (
+    ambient_noise_coates1990,
+    chapman_harris_surface_backscatter_db,
+    lambert_backscatter_db,
+    transmission_loss_db,
+    volume_backscatter_db,
+)
+from fewbeam.errors import InputError
+from fewbeam.simulate._config import Pose, SonarAcoustics
+from fewbeam.simulate._counts import CountsConverter
+from fewbeam.simulate._levels import LevelComponents
+from fewbeam.simulate._quadrature import BeamPatterns, Quadrature, beam_quadrature, box_bin_means
+from fewbeam.sonar import Ping, SonarGeometry
+from fewbeam.world import World
+
+__all__ = ["Fluctuation", "PingSimulator"]
+
+FloatArray = npt.NDArray[np.float64]
+
+#: Target fluctuation models of :meth:`PingSimulator.simulate_ping`.
+Fluctuation = Literal["rayleigh", "steady", "swerling1"]
+_FLUCTUATIONS = ("rayleigh", "steady", "swerling1")
+
+#: Calm-water floor of the wind speed in the Chapman-Harris fit (m/s), which diverges at 0.
+_CALM_WIND_MPS = 0.5
+
+#: Smallest cosine between a ray and a boundary's normal that still meets the boundary.
+_MIN_COSINE = 1e-6
+
+
+@dataclass(frozen=True)
+class _Environment:
+    """Pose-dependent quantities the reverberation depends on (the cache key's values)."""
+
+    depth_m: float
+    floor_normal_body: tuple[float, float, float]
+    floor_distance_m: float
+    sound_speed_mps: float
+    absorption_db_per_m: float
+
+
+def _check_pose(pose: object, where: str) -> Pose:
+    if not isinstance(pose, Pose):
+        raise InputError(
+            f"{where}: pose must be a fewbeam.simulate.Pose, got {type(pose).__name__}"
+        )
+    return pose
+
+
+def _check_time(t_s: object, where: str) -> float:
+    if isinstance(t_s, bool) or not isinstance(t_s, int | float | np.integer | np.floating):
+        raise InputError(f"{where}: t_s must be a real number, got {t_s!r}")
+    t = float(t_s)
+    if not math.isfinite(t):
+        raise InputError(f"{where}: t_s must be finite, got {t_s!r}")
+    return t
+
+
+class PingSimulator:
+    """Synthesises the pings a sonar would record in a world, and their expected levels.
+
+    Parameters
+    ----------
+    geometry
+        Beams and range bins.
+    acoustics
+        Frequency, source level, pulse, bandwidth and self-noise.
+    world
+        Water, bottom, surface, targets and boats.
+    cache_size
+        Number of poses whose reverberation is kept (0 disables the cache).
+    distance_quantum_m, normal_quantum
+        Quantisation of the reverberation's pose inputs (see Notes).
+    n_phi, x_fine, dx, coarse_step_deg
+        Angular quadrature per beam (see :func:`beam_quadrature`): cells per ring, the extent
+        and step of the fine rings in ``x = ka sin θ``, and the coarse ring width.
+
+    Notes
+    -----
+    Reverberation depends on the pose only through the sonar's depth, the perpendicular
+    distance to the (local) bottom plane and the two boundaries' normals in the body frame
+    (that is, pitch and roll, and the heading only on a sloping bottom). These are rounded
+    to ``distance_quantum_m`` (1 cm) and ``normal_quantum`` (1e-4, about 0.006°) **before**
+    the computation, and the rounded tuple is the cache key: the result is the same whether
+    or not it came from the cache. Noise (boats move) and echoes (targets move) are
+    recomputed at every call.
+
+    Raises
+    ------
+    InputError
+        A component has the wrong type or a quadrature setting is out of range.
+
+    Examples
+    --------
+    >>> from fewbeam.world import claytor_world
+    >>> sim = PingSimulator(SonarGeometry.paper_9beam(), SonarAcoustics(), claytor_world(1))
+    >>> lv = sim.expected_levels(Pose((-30.0, 0.0, 10.0)), 0.0)
+    >>> lv.total_db.shape
+    (9, 219)
+    >>> ping = sim.simulate_ping(Pose((-30.0, 0.0, 10.0)), 0.0, np.random.default_rng(0))
+    >>> ping.level_db.shape
+    (9, 219)
+    """
+
+    def __init__(
+        self,
+        geometry: SonarGeometry,
+        acoustics: SonarAcoustics,
+        world: World,
+        *,
+        cache_size: int = 256,
+        distance_quantum_m: float = 0.01,
+        normal_quantum: float = 1e-4,
+        n_phi: int = 24,
+        x_fine: float = 11.0,
+        dx: float = 0.45,
+        coarse_step_deg: float = 6.0,
+    ) -> None:
+        where = "PingSimulator"
+        if not isinstance(geometry, SonarGeometry):
+            raise InputError(f"{where}: geometry must be a SonarGeometry")
+        if not isinstance(acoustics, SonarAcoustics):
+            raise InputError(f"{where}: acoustics must be a SonarAcoustics")
+        if not isinstance(world, World):
+            raise InputError(f"{where}: world must be a World")
+        if isinstance(cache_size, bool) or not isinstance(cache_size, int) or cache_size < 0:
+            raise InputError(f"{where}: cache_size must be an integer >= 0, got {cache_size!r}")
+        if isinstance(n_phi, bool) or not isinstance(n_phi, int) or n_phi < 4:
+            raise InputError(f"{where}: n_phi must be an integer >= 4, got {n_phi!r}")
+        for name, value in (
+            ("distance_quantum_m", distance_quantum_m),
+            ("normal_quantum", normal_quantum),
+            ("x_fine", x_fine),
+            ("dx", dx),
+            ("coarse_step_deg", coarse_step_deg),
+        ):
+            if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
+                raise InputError(f"{where}: {name} must be a positive number, got {value!r}")
+        self.geometry = geometry
+        self.acoustics = acoustics
+        self.world = world
+        self.patterns = BeamPatterns.from_geometry(geometry)
+        self.quadrature: Quadrature = beam_quadrature(
+            self.patterns,
+            x_fine=float(x_fine),
+            dx=float(dx),
+            coarse_step_rad=math.radians(coarse_step_deg),
+            n_phi=n_phi,
+        )
+        self._cache_size = cache_size
+        self._dq = float(distance_quantum_m)
+        self._nq = float(normal_quantum)
+        self._cache: OrderedDict[tuple[int, ...], tuple[FloatArray, FloatArray, FloatArray]] = (
+            OrderedDict()
+        )
+        self._source_intensity = 10.0 ** (acoustics.source_level_db / 10.0)
+        n = geometry.n_bins
+        self._bin_centres = np.asarray(geometry.bin_centres_m, dtype=np.float64)
+        self._edges = np.arange(n + 1, dtype=np.float64)
+        self._rows = np.repeat(np.arange(geometry.n_beams), self.quadrature.n_points)
+        self._weights_flat = self.quadrature.weights_sr.reshape(-1)
+        self._dirs_flat = self.quadrature.directions.reshape(-1, 3)
+        self._tth_flat = self.quadrature.tangent_theta.reshape(-1, 3)
+        self._tph_flat = self.quadrature.tangent_phi.reshape(-1, 3)
+        self._water_cache: dict[int, tuple[float, float]] = {}
+        self._ambient_db_per_hz = float(
+            ambient_noise_coates1990(
+                acoustics.frequency_hz, world.surface.wind_speed_mps, world.shipping_activity
+            )
+        )
+        self._sv_lin = 10.0 ** (
+            float(volume_backscatter_db(1.0, world.water.volume_scattering_db)) / 10.0
+        )
+
+    # ------------------------------------------------------------------ pose
+    def _environment(self, pose: Pose) -> _Environment:
+        """Quantised depth, bottom plane (body frame), sound speed and absorption."""
+        p = pose.position_ned_m
+        depth = float(p[2])
+        if depth <= 0.0:
+            raise InputError(f"the sonar must be under water, got depth {depth:g} m")
+        floor = self.world.seafloor
+        d0, sn, se = floor.local_plane(
+            float(p[0]), float(p[1]), pose.yaw_rad, self.geometry.max_range_m
+        )
+        n_ned = floor.normal_ned(sn, se)
+        h_floor = (d0 - depth) * float(n_ned[2])
+        if h_floor <= 0.0:
+            raise InputError(
+                f"the sonar at depth {depth:g} m is not above the bottom (depth {d0:g} m there)"
+            )
+        n_body = pose.body2ned.T @ n_ned
+        dq, nq = self._dq, self._nq
+        depth_q = max(round(depth / dq), 1) * dq
+        h_q = max(round(h_floor / dq), 1) * dq
+        nb = tuple(round(float(v) / nq) * nq for v in n_body)
+        c, alpha = self._water_at(depth_q)
+        return _Environment(depth_q, (nb[0], nb[1], nb[2]), h_q, c, alpha)
+
+    def _water_at(self, depth_q: float) -> tuple[float, float]:
+        """Sound speed (m/s) and absorption (dB/m) at a quantised depth (memoised)."""
+        key = round(depth_q / self._dq)
+        hit = self._water_cache.get(key)
+        if hit is None:
+            water = self.world.water
+            hit = (
+                float(water.sound_speed_mps(depth_q)),
+                float(water.absorption_db_per_m(self.acoustics.frequency_hz, depth_q)),
+            )
+            if len(self._water_cache) > 4096:
+                self._water_cache.clear()
+            self._water_cache[key] = hit
+        return hit
+
+    def _geometry_terms(self, env: _Environment) -> tuple[float, float, float]:
+        """Pulse length (s), its range extent in bins, and the receiver bandwidth (Hz)."""
+        tau = self.acoustics.pulse_length_for(self.geometry.bin_length_m, env.sound_speed_mps)
+        pulse_bins = 0.5 * env.sound_speed_mps * tau / self.geometry.bin_length_m
+        return tau, pulse_bins, self.acoustics.bandwidth_for(tau)
+
+    # ---------------------------------------------------------- reverberation
+    def _reverberation(
+        self, env: _Environment, surface_normal_body: FloatArray
+    ) -> tuple[FloatArray, FloatArray, FloatArray]:
+        key = (
+            round(env.depth_m / self._dq),
+            round(env.floor_distance_m / self._dq),
+            *(round(v / self._nq) for v in env.floor_normal_body),
+            *(round(float(v) / self._nq) for v in surface_normal_body),
+        )
+        if self._cache_size:
+            hit = self._cache.get(key)
+            if hit is not None:
+                self._cache.move_to_end(key)
+                return hit
+        result = self._compute_reverberation(env, surface_normal_body)
+        if self._cache_size:
+            self._cache[key] = result
+            if len(self._cache) > self._cache_size:
+                self._cache.popitem(last=False)
+        return result
+
+    def _boundary(
+        self,
+        normal_body: FloatArray,
+        distance_m: float,
+        env: _Environment,
+        pulse_bins: float,
+        kind: Literal["seafloor", "surface"],
+    ) -> tuple[FloatArray, FloatArray]:
+        """Reverberation from one plane, ``(n_beams, n_bins)``, and each cell's cut range."""
+        g = self.geometry
+        mu = self._dirs_flat @ normal_body
+        hits = mu > _MIN_COSINE
+        mu_h = np.where(hits, mu, 1.0)
+        r = np.where(hits, distance_m / mu_h, np.inf)
+        dr = self._spread(normal_body, distance_m, mu_h)
+        r_lo = np.maximum(r - 0.5 * dr, distance_m)
+        idx = np.flatnonzero(hits & (r_lo < g.max_range_m))
+        out = np.zeros((g.n_beams, g.n_bins))
+        if idx.size:
+            mu_k = np.minimum(mu[idx], 1.0)
+            r_k = r[idx]
+            r_hi = r_k + 0.5 * dr[idx]
+            r_lo = r_lo[idx]
+            grazing = np.arcsin(mu_k)
+            if kind == "seafloor":
+                s_db = lambert_backscatter_db(grazing, self.world.seafloor.lambert_mu_db)
+            else:
+                wind = max(self.world.surface.wind_speed_mps, _CALM_WIND_MPS)
+                s_db = chapman_harris_surface_backscatter_db(
+                    grazing, wind, self.acoustics.frequency_hz
+                )
+            tl = transmission_loss_db(r_k, env.absorption_db_per_m)
+            intensity = (
+                self._source_intensity
+                * self._weights_flat[idx]
+                * 10.0 ** ((np.asarray(s_db) - 2.0 * np.asarray(tl)) / 10.0)
+                * r_k**2
+                / mu_k
+            )
+            lb = g.bin_length_m
+            out = box_bin_means(
+                self._rows[idx],
+                r_lo / lb,
+                r_hi / lb + pulse_bins,
+                intensity * pulse_bins,
+                g.n_beams,
+                g.n_bins,
+            )
+        return out, r
+
+    def _spread(self, normal_body: FloatArray, distance_m: float, mu: FloatArray) -> FloatArray:
+        """Range extent of each cell's footprint on a plane: ``h (|t_θ·n| + |t_φ·n|) / μ²``."""
+        tth, tph = self._tth_flat, self._tph_flat
+        out: FloatArray = (
+            distance_m * (np.abs(tth @ normal_body) + np.abs(tph @ normal_body)) / (mu * mu)
+        )
+        return out
+
+    def _compute_reverberation(
+        self, env: _Environment, surface_normal_body: FloatArray
+    ) -> tuple[FloatArray, FloatArray, FloatArray]:
+        g = self.geometry
+        _, pulse_bins, _ = self._geometry_terms(env)
+        floor_n = np.array(env.floor_normal_body)
+        floor_n /= np.linalg.norm(floor_n)
+        surf_n = surface_normal_body / np.linalg.norm(surface_normal_body)
+        seafloor, r_floor = self._boundary(
+            floor_n, env.floor_distance_m, env, pulse_bins, "seafloor"
+        )
+        surface, r_surf = self._boundary(surf_n, env.depth_m, env, pulse_bins, "surface")
+        # Volume: the shell at range r holds scatterers along the cells that have not yet
+        # left the water: Ψ_b(r) = Σ_j b_j² ΔΩ_j [r < r_cut,j].
+        r_cut = np.minimum(r_floor, r_surf)
+        # Number of bin centres (i + 1/2) l below r_cut, i.e. the first bin the cell misses.
+        k = np.ceil(np.minimum(r_cut, 2.0 * g.max_range_m) / g.bin_length_m - 0.5)
+        k = np.clip(k, 0, g.n_bins).astype(np.int64)
+        flat = self._rows * (g.n_bins + 1) + k
+        cut_w = np.bincount(
+            flat, weights=self._weights_flat, minlength=g.n_beams * (g.n_bins + 1)
+        ).reshape(g.n_beams, g.n_bins + 1)
+        psi = cut_w.sum(axis=1, keepdims=True) - np.cumsum(cut_w[:, : g.n_bins], axis=1)
+        psi = np.maximum(psi, 0.0)
+        r_c = self._bin_centres
+        tl = np.asarray(transmission_loss_db(r_c, env.absorption_db_per_m))
+        shell = r_c**2 * 10.0 ** (-2.0 * tl / 10.0) * 0.5 * env.sound_speed_mps
+        tau, _, _ = self._geometry_terms(env)
+        volume = self._source_intensity * self._sv_lin * psi * shell * tau
+        for a in (seafloor, surface, volume):
+            a.flags.writeable = False
+        return seafloor, surface, volume
+
+    # ------------------------------------------------------------------ noise
+    def _noise(self, pose: Pose, t_s: float, env: _Environment) -> FloatArray:
+        """Noise intensity per beam (µPa²), shape ``(n_beams,)``."""
+        _, _, bandwidth = self._geometry_terms(env)
+        band = 10.0 * math.log10(bandwidth)
+        f = self.acoustics.frequency_hz
+        out = 10.0 ** ((self._ambient_db_per_hz + band - self.patterns.directivity_index_db) / 10.0)
+        out = out + 10.0 ** ((self.acoustics.self_noise_db_per_hz + band) / 10.0)
+        r_t = pose.body2ned.T
+        for boat in self.world.boats:
+            if not boat.active_at(t_s):
+                continue
+            v = boat.position_at(t_s) - pose.position_ned_m
+            dist = float(np.linalg.norm(v))
+            u = (r_t @ v) / max(dist, 1e-9)
+            b = self.patterns.one_way(u[None, :])[:, 0]
+            tl = float(transmission_loss_db(dist, env.absorption_db_per_m))
+            out = out + b * 10.0 ** ((boat.source_spectral_level_db(f) + band - tl) / 10.0)
+        return np.asarray(out, dtype=np.float64)
+
+    # ----------------------------------------------------------------- echoes
+    def _echoes(self, pose: Pose, t_s: float, env: _Environment) -> FloatArray:
+        """Echo intensity per target, ``(n_targets, n_beams, n_bins)`` (µPa²)."""
+        g = self.geometry
+        targets = self.world.targets
+        out = np.zeros((len(targets), g.n_beams, g.n_bins))
+        if not targets:
+            return out
+        _, pulse_bins, _ = self._geometry_terms(env)
+        p = pose.position_ned_m
+        r_t = pose.body2ned.T
+        f = self.acoustics.frequency_hz
+        for i, target in enumerate(targets):
+            if float(target.signed_distance_m(p, t_s)) <= 0.0:
+                continue  # the sonar is inside the target: no echo is defined
+            q = target.closest_point(p, t_s)
+            v = q - p
+            dist = float(np.linalg.norm(v))
+            if dist >= g.max_range_m:
+                continue
+            u_ned = v / dist
+            b = self.patterns.one_way((r_t @ u_ned)[None, :])[:, 0]
+            ts = target.target_strength_db(u_ned, f, env.sound_speed_mps, t_s)
+            tl = float(transmission_loss_db(dist, env.absorption_db_per_m))
+            level = self._source_intensity * b * b * 10.0 ** ((ts - 2.0 * tl) / 10.0)
+            start = dist / g.bin_length_m
+            lo = np.clip(self._edges[:-1], start, start + pulse_bins)
+            hi = np.clip(self._edges[1:], start, start + pulse_bins)
+            out[i] = level[:, None] * (hi - lo)[None, :]
+        return out
+
+    # ----------------------------------------------------------------- public
+    def _parts(
+        self, pose: Pose, t_s: float, with_echoes: bool
+    ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]:
+        env = self._environment(pose)
+        surf_n = pose.body2ned.T @ np.array([0.0, 0.0, -1.0])
+        seafloor, surface, volume = self._reverberation(env, surf_n)
+        noise = np.broadcast_to(self._noise(pose, t_s, env)[:, None], seafloor.shape)
+        if with_echoes:
+            echoes = self._echoes(pose, t_s, env)
+        else:
+            echoes = np.zeros((len(self.world.targets), *seafloor.shape))
+        return echoes, echoes.sum(axis=0), seafloor, surface, volume, np.asarray(noise)
+
+    def expected_levels(self, pose: Pose, t_s: float) -> LevelComponents:
+        """Mean received level per beam and bin, by cause (no random draw).
+
+        Parameters
+        ----------
+        pose
+            Position and attitude of the sonar.
+        t_s
+            Time (s): places moving targets and boats.
+
+        Returns
+        -------
+        LevelComponents
+            Each ``(n_beams, n_bins)``, dB re 1 µPa.
+
+        Raises
+        ------
+        InputError
+            The pose is not a :class:`Pose`, the time is not finite, or the sonar is out of
+            the water or below the bottom.
+        """
+        pose = _check_pose(pose, "expected_levels")
+        t = _check_time(t_s, "expected_levels")
+        _, echo, seafloor, surface, volume, noise = self._parts(pose, t, True)
+        return LevelComponents.from_intensities(echo, seafloor, surface, volume, noise)
+
+    def background_levels(self, pose: Pose, t_s: float) -> LevelComponents:
+        """As :meth:`expected_levels` without target echoes (``echo_db`` is ``-inf``)."""
+        pose = _check_pose(pose, "background_levels")
+        t = _check_time(t_s, "background_levels")
+        _, echo, seafloor, surface, volume, noise = self._parts(pose, t, False)
+        return LevelComponents.from_intensities(echo, seafloor, surface, volume, noise)
+
+    def background_db(self, pose: Pose, t_s: float) -> FloatArray:
+        """Expected level without targets (the H0 mean), ``(n_beams, n_bins)``, dB re 1 µPa.
+
+        Its reverberation part is cached by quantised pose (see the class notes).
+
+        Raises
+        ------
+        InputError
+            As :meth:`expected_levels`.
+        """
+        return self.background_levels(pose, t_s).total_db
+
+    def simulate_intensity(
+        self,
+        pose: Pose,
+        t_s: float,
+        rng: np.random.Generator,
+        *,
+        target_fluctuation: Fluctuation = "rayleigh",
+    ) -> FloatArray:
+        """One random draw of the received intensity (µPa²), ``(n_beams, n_bins)``.
+
+        See :meth:`simulate_ping` for the fading models.
+        """
+        pose = _check_pose(pose, "simulate_ping")
+        t = _check_time(t_s, "simulate_ping")
+        if not isinstance(rng, np.random.Generator):
+            raise InputError(
+                f"simulate_ping: rng must be a numpy.random.Generator, got {type(rng).__name__}"
+            )
+        if target_fluctuation not in _FLUCTUATIONS:
+            raise InputError(
+                f"simulate_ping: target_fluctuation must be one of {', '.join(_FLUCTUATIONS)}, "
+                f"got {target_fluctuation!r}"
+            )
+        per_target, echo, seafloor, surface, volume, noise = self._parts(pose, t, True)
+        background = seafloor + surface + volume + noise
+        shape = background.shape
+        if target_fluctuation == "rayleigh":
+            out: FloatArray = (background + echo) * rng.standard_exponential(shape)
+            return out
+        if target_fluctuation == "swerling1" and per_target.shape[0]:
+            gains = rng.standard_exponential(per_target.shape[0])
+            echo = np.tensordot(gains, per_target, axes=1)
+        # Steady (or ping-to-ping fluctuating) echo plus circular Gaussian background.
+        amp = np.sqrt(echo)
+        sigma = np.sqrt(0.5 * background)
+        re = amp + sigma * rng.standard_normal(shape)
+        im = sigma * rng.standard_normal(shape)
+        out = re * re + im * im
+        return out
+
+    def simulate_ping(
+        self,
+        pose: Pose,
+        t_s: float,
+        rng: np.random.Generator,
+        *,
+        target_fluctuation: Fluctuation = "rayleigh",
+    ) -> Ping:
+        """One simulated ping: expected levels, then fading.
+
+        Fading models (one independent sample per bin, since the bin lasts one pulse and
+        the receiver bandwidth is about ``1 / τ``):
+
+        - ``"rayleigh"`` (default): the whole sample is exponential in intensity with mean
+          the expected total (Rayleigh envelope; a Swerling-2-like target fluctuating from
+          sample to sample). This is the measurement model's exponential likelihood.
+        - ``"steady"``: a non-fluctuating echo plus circular Gaussian background (Rician
+          envelope).
+        - ``"swerling1"``: each target's echo power is exponential from ping to ping, constant
+          within the ping, plus circular Gaussian background.
+
+        Parameters
+        ----------
+        pose, t_s
+            As :meth:`expected_levels`.
+        rng
+            The generator every draw comes from.
+        target_fluctuation
+            One of the models above.
+
+        Returns
+        -------
+        fewbeam.Ping
+            Levels in dB re 1 µPa at time ``t_s``.
+
+        Raises
+        ------
+        InputError
+            As :meth:`expected_levels`, ``rng`` is not a Generator, or the fluctuation model
+            is unknown.
+        """
+        intensity = self.simulate_intensity(pose, t_s, rng, target_fluctuation=target_fluctuation)
+        with np.errstate(divide="ignore"):
+            level = 10.0 * np.log10(intensity)
+        return Ping(float(t_s), level)
+
+    def simulate_counts(
+        self,
+        pose: Pose,
+        t_s: float,
+        rng: np.random.Generator,
+        converter: CountsConverter | None = None,
+        *,
+        target_fluctuation: Fluctuation = "rayleigh",
+    ) -> npt.NDArray[np.uint16]:
+        """One simulated ping as the counts a real sonar logs, ``(n_beams, n_bins)``.
+
+        The same draw as :meth:`simulate_ping` (same generator state, same levels), then
+        :meth:`CountsConverter.counts_from_level_db` at the bin centres.
+
+        Raises
+        ------
+        InputError
+            As :meth:`simulate_ping`, or ``converter`` is not a :class:`CountsConverter`.
+        """
+        conv = CountsConverter() if converter is None else converter
+        if not isinstance(conv, CountsConverter):
+            raise InputError("simulate_counts: converter must be a CountsConverter")
+        ping = self.simulate_ping(pose, t_s, rng, target_fluctuation=target_fluctuation)
+        return conv.counts_from_level_db(ping.level_db, self._bin_centres)
+
+    def sound_speed_mps(self, pose: Pose) -> float:
+        """Sound speed (m/s) the simulator uses for this pose (at the quantised depth)."""
+        return self._environment(_check_pose(pose, "sound_speed_mps")).sound_speed_mps
+
+    def pulse_length_s(self, pose: Pose) -> float:
+        """Pulse length (s) the simulator uses for this pose."""
+        return self._geometry_terms(self._environment(_check_pose(pose, "pulse_length_s")))[0]
+
+    def clear_cache(self) -> None:
+        """Forget the cached reverberation."""
+        self._cache.clear()
