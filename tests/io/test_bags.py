@@ -9,8 +9,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import make_log
-from helpers import NAV_ATTITUDE, NAV_EXACT, assert_avoidance_equal, assert_same_array
+from io_fixtures import make_log
+from io_helpers import NAV_ATTITUDE, NAV_EXACT, assert_avoidance_equal, assert_same_array
 
 from fewbeam import SonarGeometry
 from fewbeam.errors import FileFormatError

@@ -9,8 +9,8 @@ import netCDF4
 import numpy as np
 import pytest
 import xarray as xr
-from conftest import make_log
-from helpers import assert_logs_identical
+from io_fixtures import make_log
+from io_helpers import assert_logs_identical
 
 from fewbeam.errors import FileFormatError
 from fewbeam.io import read_run_log, write_run_log

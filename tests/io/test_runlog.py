@@ -6,7 +6,7 @@ import dataclasses
 
 import numpy as np
 import pytest
-from conftest import ACTIONS, make_log
+from io_fixtures import ACTIONS, make_log
 
 from fewbeam.errors import InputError
 from fewbeam.io import Avoidance, Navigation, Provenance, RawCounts, RunLog, Truth

@@ -1,11 +1,14 @@
-"""Small run logs for the I/O tests (20 pings x 9 beams x 219 bins)."""
+"""Small run logs for the I/O tests (20 pings x 9 beams x 219 bins).
+
+A uniquely named module (not ``conftest``) so that ``from io_fixtures import make_log``
+cannot pick up another directory's conftest when the whole suite runs.
+"""
 
 from __future__ import annotations
 
 import json
 
 import numpy as np
-import pytest
 
 from fewbeam import SonarGeometry
 from fewbeam.io import (
@@ -97,8 +100,3 @@ def make_log(*, seed: int = 1, counts: bool = False, optional: bool = True) -> R
         avoidance=avoidance if optional else None,
         truth=truth if optional else None,
     )
-
-
-@pytest.fixture
-def full_log() -> RunLog:
-    return make_log()
