@@ -64,19 +64,16 @@ def _crossflow_integrals(v: float, r: float, a: float) -> tuple[float, float]:
     if r == 0.0 or abs(r) * a < abs(v):
         # f keeps the sign of v over the hull: f|f| = sign(v) f², a polynomial.
         sgn = math.copysign(1.0, v) if v != 0.0 else 0.0
-        i0 = sgn * (2.0 * a * v * v + 2.0 * r * r * a**3 / 3.0)
-        i1 = sgn * (4.0 * v * r * a**3 / 3.0)
-        return i0, i1
-
-    def prim0(x: float) -> float:
-        f = v + r * x
-        return abs(f) ** 3 / (3.0 * r)
-
-    def prim1(x: float) -> float:
-        f = v + r * x
-        return x * abs(f) ** 3 / (3.0 * r) - f**3 * abs(f) / (12.0 * r * r)
-
-    return prim0(a) - prim0(-a), prim1(a) - prim1(-a)
+        a3 = a * a * a
+        return sgn * (2.0 * a * v * v + 2.0 * r * r * a3 / 3.0), sgn * (4.0 * v * r * a3 / 3.0)
+    # f changes sign on the hull: primitives |f|³/(3r) and x|f|³/(3r) − f³|f|/(12r²)
+    fp = v + r * a
+    fm = v - r * a
+    cp = abs(fp) ** 3
+    cm = abs(fm) ** 3
+    i0 = (cp - cm) / (3.0 * r)
+    i1 = a * (cp + cm) / (3.0 * r) - (fp**3 * abs(fp) - fm**3 * abs(fm)) / (12.0 * r * r)
+    return i0, i1
 
 
 class Remus100:
@@ -181,6 +178,7 @@ class Remus100:
         self._mrb21 = self.rigid_body_mass[3:6, 0:3].copy()
         self._mrb22 = self.rigid_body_mass[3:6, 3:6].copy()
         self._actuators: FloatArray | None = None
+        self._precompute()
 
     # -- actuator state -------------------------------------------------------------------
 
@@ -263,14 +261,36 @@ class Remus100:
 
     # -- dynamics -------------------------------------------------------------------------
 
-    def _rhs(self, y: FloatArray, cmd: FloatArray) -> FloatArray:
+    def _precompute(self) -> None:
+        """Scalar constants of the right-hand side (the hot loop works on Python floats)."""
         p = self.params
         rho = p.rho_kgpm3
-        phi, theta, psi = float(y[3]), float(y[4]), float(y[5])
-        u, v, w, pr, qr, rr = (float(c) for c in y[6:12])
-        d_r, d_s, n_rpm = float(y[12]), float(y[13]), float(y[14])
-        nu1 = y[6:9]
-        nu2 = y[9:12]
+        dp = p.prop_diameter_m
+        self._mrb_l: list[list[float]] = self.rigid_body_mass.tolist()
+        self._minv_l: list[list[float]] = self._minv.tolist()
+        self._am_l: list[float] = self.added_mass_diag.tolist()
+        self._dlin_l: list[float] = self._d_lin.tolist()
+        self._k_cf = 0.5 * rho * p.diameter_m * p.crossflow_cd
+        self._q_hull = 0.5 * rho * self._s_hull
+        self._induced = 1.0 / (math.pi * p.oswald_efficiency * self._aspect)
+        self._lift_r = 0.5 * rho * p.rudder_area_m2 * p.rudder_cl
+        self._lift_s = 0.5 * rho * p.stern_area_m2 * p.stern_cl
+        self._t0 = (1.0 - p.thrust_deduction) * rho * dp**4 * p.kt0
+        self._t1 = (1.0 - p.thrust_deduction) * rho * dp**4 * (p.kt_max - p.kt0) / p.ja_max
+        self._q0 = p.prop_torque_scale * rho * dp**5 * p.kq0
+        self._q1 = p.prop_torque_scale * rho * dp**5 * (p.kq_max - p.kq0) / p.ja_max
+        self._va_over_d = p.wake_factor / dp
+        w, b = self.weight_n, self.buoyancy_n
+        xg, yg, zg = p.r_bg_m
+        xb, yb, zb = p.r_bb_m
+        self._w_minus_b = w - b
+        self._mx = xg * w - xb * b
+        self._my = yg * w - yb * b
+        self._mz = zg * w - zb * b
+
+    def _rhs(self, y: FloatArray, cmd: FloatArray) -> FloatArray:
+        """Time derivative of ``y = [η (6), ν (6), δ_r, δ_s, n]`` for commanded ``cmd``."""
+        _, _, _, phi, theta, psi, u, v, w, pr, qr, rr, d_r, d_s, n_rpm = y.tolist()
         cf, sf = math.cos(phi), math.sin(phi)
         ct, st = math.cos(theta), math.sin(theta)
         cp, sp = math.cos(psi), math.sin(psi)
@@ -282,100 +302,96 @@ class Remus100:
         phid = pr + sf * tt * qr + cf * tt * rr
         thetad = cf * qr - sf * rr
         psid = (sf * qr + cf * rr) / ct
-        # Coriolis-centripetal, rigid body and added mass without Munk moments
-        a1 = self._mrb11 @ nu1 + self._mrb12 @ nu2
-        a2 = self._mrb21 @ nu1 + self._mrb22 @ nu2
-        am = self.added_mass_diag
-        b1x, b1y, b1z = am[0] * u, am[1] * v, am[2] * w
-        b2x, b2y, b2z = am[3] * pr, am[4] * qr, am[5] * rr
-        a1x, a1y, a1z = float(a1[0]) + b1x, float(a1[1]) + b1y, float(a1[2]) + b1z
-        a2x, a2y, a2z = float(a2[0]) + b2x, float(a2[1]) + b2y, float(a2[2]) + b2z
-        rb1x, rb1y, rb1z = float(a1[0]), float(a1[1]), float(a1[2])
+        # Coriolis-centripetal forces (Fossen 2021, Thm. 3.2): rigid body, and added mass
+        # without the Munk moments
+        mrb = self._mrb_l
+        rb1x, rb1y, rb1z, a2x, a2y, a2z = (
+            m[0] * u + m[1] * v + m[2] * w + m[3] * pr + m[4] * qr + m[5] * rr for m in mrb
+        )
+        am = self._am_l
+        a1x, a1y, a1z = rb1x + am[0] * u, rb1y + am[1] * v, rb1z + am[2] * w
+        a2x += am[3] * pr
+        a2y += am[4] * qr
+        a2z += am[5] * rr
         c0 = qr * a1z - rr * a1y
         c1 = rr * a1x - pr * a1z
         c2 = pr * a1y - qr * a1x
         c3 = (v * rb1z - w * rb1y) + (qr * a2z - rr * a2y)
         c4 = (w * rb1x - u * rb1z) + (rr * a2x - pr * a2z)
         c5 = (u * rb1y - v * rb1x) + (pr * a2y - qr * a2x)
-        # Damping
+        # Linear damping, faded at speed in surge, sway and yaw
         speed = math.sqrt(u * u + v * v + w * w)
         fade = math.exp(-3.0 * speed)
-        dl = self._d_lin
+        dl = self._dlin_l
         d0 = dl[0] * fade * u
         d1 = dl[1] * fade * v
         d2 = dl[2] * w
         d3 = dl[3] * pr
         d4 = dl[4] * qr
         d5 = dl[5] * fade * rr
+        # Hull lift and drag (vertical plane) and cross-flow drag
         alpha = math.atan2(w, u)
-        q_dyn = 0.5 * rho * speed * speed * self._s_hull
+        ca, sa = math.cos(alpha), math.sin(alpha)
+        q_dyn = self._q_hull * speed * speed
         cl = self._cl_alpha * alpha
-        cd = self._cd0 + cl * cl / (math.pi * p.oswald_efficiency * self._aspect)
-        f_drag = q_dyn * cd
+        f_drag = q_dyn * (self._cd0 + cl * cl * self._induced)
         f_lift = q_dyn * cl
-        x_ld = -math.cos(alpha) * f_drag + math.sin(alpha) * f_lift
-        z_ld = -math.sin(alpha) * f_drag - math.cos(alpha) * f_lift
-        k_cf = 0.5 * rho * p.diameter_m * p.crossflow_cd
+        x_ld = -ca * f_drag + sa * f_lift
+        z_ld = -sa * f_drag - ca * f_lift
         iy0, iy1 = _crossflow_integrals(v, rr, self._a)
         iz0, iz1 = _crossflow_integrals(w, -qr, self._a)
-        y_cf = -k_cf * iy0
-        n_cf = -k_cf * iy1
-        z_cf = -k_cf * iz0
-        m_cf = k_cf * iz1
+        k_cf = self._k_cf
         # Restoring forces (Fossen 2021, Sec. 4.1)
-        wt, bu = self.weight_n, self.buoyancy_n
-        xg, yg, zg = p.r_bg_m
-        xb, yb, zb = p.r_bb_m
-        g0 = (wt - bu) * st
-        g1 = -(wt - bu) * ct * sf
-        g2 = -(wt - bu) * ct * cf
-        g3 = -(yg * wt - yb * bu) * ct * cf + (zg * wt - zb * bu) * ct * sf
-        g4 = (zg * wt - zb * bu) * st + (xg * wt - xb * bu) * ct * cf
-        g5 = -(xg * wt - xb * bu) * ct * sf - (yg * wt - yb * bu) * st
+        wb = self._w_minus_b
+        mx, my, mz = self._mx, self._my, self._mz
+        r0 = wb * st
+        r1 = -wb * ct * sf
+        r2 = -wb * ct * cf
+        r3 = -my * ct * cf + mz * ct * sf
+        r4 = mz * st + mx * ct * cf
+        r5 = -mx * ct * sf - my * st
         # Control surfaces and propeller
         x_fin = -self._a
-        uh2 = u * u + v * v
-        uv2 = u * u + w * w
-        lift_r = 0.5 * rho * uh2 * p.rudder_area_m2 * p.rudder_cl
-        lift_s = 0.5 * rho * uv2 * p.stern_area_m2 * p.stern_cl
+        lift_r = self._lift_r * (u * u + v * v)
+        lift_s = self._lift_s * (u * u + w * w)
         y_r = -lift_r * d_r
         z_s = lift_s * d_s
         x_fins = -lift_r * d_r * d_r - lift_s * d_s * d_s
         n_rps = n_rpm / 60.0
-        dp = p.prop_diameter_m
         if n_rps > 0.0:
-            va = p.wake_factor * speed
-            x_prop = (
-                rho
-                * dp**4
-                * (p.kt0 * n_rps * n_rps + (p.kt_max - p.kt0) / p.ja_max * (va / dp) * n_rps)
-            )
-            k_prop = (
-                rho
-                * dp**5
-                * (p.kq0 * n_rps * n_rps + (p.kq_max - p.kq0) / p.ja_max * (va / dp) * n_rps)
-            )
+            j_term = self._va_over_d * speed * n_rps
+            thrust = self._t0 * n_rps * n_rps + self._t1 * j_term
+            torque = self._q0 * n_rps * n_rps + self._q1 * j_term
         else:
-            x_prop = rho * dp**4 * p.kt0 * abs(n_rps) * n_rps
-            k_prop = rho * dp**5 * p.kq0 * abs(n_rps) * n_rps
-        tau = np.array(
+            thrust = self._t0 * -n_rps * n_rps
+            torque = self._q0 * -n_rps * n_rps
+        tau = (
+            thrust + x_fins + x_ld - c0 - d0 - r0,
+            y_r - k_cf * iy0 - c1 - d1 - r1,
+            z_s + z_ld - k_cf * iz0 - c2 - d2 - r2,
+            torque - c3 - d3 - r3,
+            -x_fin * z_s + k_cf * iz1 - c4 - d4 - r4,
+            x_fin * y_r - k_cf * iy1 - c5 - d5 - r5,
+        )
+        mi = self._minv_l
+        t0, t1, t2, t3, t4, t5 = tau
+        nud = [m[0] * t0 + m[1] * t1 + m[2] * t2 + m[3] * t3 + m[4] * t4 + m[5] * t5 for m in mi]
+        p = self.params
+        c_r, c_s, c_n = cmd.tolist()
+        return np.array(
             [
-                (1.0 - p.thrust_deduction) * x_prop + x_fins + x_ld - c0 - d0 - g0,
-                y_r + y_cf - c1 - d1 - g1,
-                z_s + z_ld + z_cf - c2 - d2 - g2,
-                p.prop_torque_scale * k_prop - c3 - d3 - g3,
-                -x_fin * z_s + m_cf - c4 - d4 - g4,
-                x_fin * y_r + n_cf - c5 - d5 - g5,
+                xd,
+                yd,
+                zd,
+                phid,
+                thetad,
+                psid,
+                *nud,
+                (c_r - d_r) / p.t_fin_s,
+                (c_s - d_s) / p.t_fin_s,
+                (c_n - n_rpm) / p.t_rpm_s,
             ]
         )
-        nud = self._minv @ tau
-        out = np.empty(15)
-        out[0:6] = (xd, yd, zd, phid, thetad, psid)
-        out[6:12] = nud
-        out[12] = (cmd[0] - d_r) / p.t_fin_s
-        out[13] = (cmd[1] - d_s) / p.t_fin_s
-        out[14] = (cmd[2] - n_rpm) / p.t_rpm_s
-        return out
 
     def _pack(self, state: VehicleState) -> FloatArray:
         if self._actuators is None:
