@@ -207,3 +207,11 @@ def test_pitch_limit_must_be_below_90_degrees() -> None:
 def test_params_type_checked() -> None:
     with pytest.raises(ConfigError, match="params must be KinematicParams"):
         KinematicVehicle(object())  # type: ignore[arg-type]
+
+
+def test_min_turning_radius_matches_simulated_circle_and_low_speed() -> None:
+    p = KinematicParams(min_control_speed_mps=1.0)
+    assert p.min_turning_radius_m(2.0) == pytest.approx(2.0 / p.max_yaw_rate_rps)
+    # below the control speed the authority falls with U: the radius stays U_min / r_max
+    assert p.min_turning_radius_m(0.5) == pytest.approx(1.0 / p.max_yaw_rate_rps)
+    assert p.min_turning_radius_m(0.0) == math.inf

@@ -75,8 +75,8 @@ class Remus100Autopilot:
     """Turns :class:`Setpoints` into REMUS 100 controls: heading, depth/pitch and speed loops.
 
     - Heading: PID on the smallest signed heading error with rate damping (Fossen 2021,
-      Sec. 15.3, PID heading autopilots); positive rudder turns to starboard.
-    - Depth: cascade (Fossen 2021, Sec. 15.3 depth autopilot): PI on depth → pitch command
+      Ch. 15, PID heading autopilots); positive rudder turns to starboard.
+    - Depth: cascade (Fossen 2021, Ch. 15, depth autopilot): PI on depth → pitch command
       (limited to ``max_pitch_rad``), PID on pitch with rate damping → stern plane; a
       set-point's ``pitch_rad`` bypasses the outer loop.
     - Speed: feed-forward from the model's trim map ``n_trim(U_d)`` plus PI on speed.

@@ -99,7 +99,7 @@ class LOSGuidance:
     ``e = −(N − N_(k-1)) sin π_p + (E − E_(k-1)) cos π_p``,
 
     and the desired heading is ``ψ_d = π_p − atan(e / Δ)`` with the lookahead distance Δ
-    (Fossen 2021, Sec. 12.4, lookahead-based steering; Breivik & Fossen 2009). The desired
+    (Fossen 2021, Ch. 12, lookahead-based steering; Breivik & Fossen 2009). The desired
     depth is the segment's depth interpolated at ``s + Δ`` (clamped to the segment), so a
     depth change is flown as a ramp. The active waypoint advances when its horizontal
     distance drops below the acceptance radius, or when ``s`` reaches the segment length

@@ -99,6 +99,20 @@ class KinematicParams:
         if self.max_pitch_rad >= math.pi / 2.0:
             raise ConfigError(f"{where}: max_pitch_rad must be < pi/2, got {self.max_pitch_rad!r}")
 
+    def min_turning_radius_m(self, speed_mps: float) -> float:
+        """Smallest turning radius at ``speed_mps``: ``U / (r_max a(U))`` (m; inf at rest).
+
+        Examples
+        --------
+        >>> KinematicParams().min_turning_radius_m(1.5)
+        10.0
+        """
+        u = float(speed_mps)
+        authority = min(1.0, max(u, 0.0) / self.min_control_speed_mps)
+        if authority == 0.0:
+            return math.inf
+        return u / (self.max_yaw_rate_rps * authority)
+
     @property
     def noisy(self) -> bool:
         """Whether any process noise is configured."""
@@ -114,7 +128,7 @@ class KinematicVehicle:
     first-order lag ``x' = (x_c − x)/τ``, integrated exactly over each sub-step. The
     authority ``a(U) = min(1, U/U_min)`` models the loss of control at low speed. The
     pose follows the kinematics ``ẋ = U cos θ cos ψ``, ``ẏ = U cos θ sin ψ``,
-    ``ż = −U sin θ`` (Fossen 2021, Sec. 2.2.1, with no sway, heave or roll), integrated
+    ``ż = −U sin θ`` (Fossen 2021, Ch. 2, with no sway, heave or roll), integrated
     along the exact arc for the sub-step's mean turn rate.
 
     The model is stateless: the yaw rate, pitch and speed are read from the state

@@ -82,15 +82,15 @@ class Remus100:
     Model (Fossen 2021; the vehicle equations of Sec. 8.4.2 with the REMUS 100 numbers of
     Fossen's companion model, :class:`Remus100Params`):
 
-    - Kinematics ``ṗ = R(Θ) v``, ``Θ̇ = T(Θ) ω`` with zyx Euler angles (Sec. 2.2.1).
+    - Kinematics ``ṗ = R(Θ) v``, ``Θ̇ = T(Θ) ω`` with zyx Euler angles (Ch. 2).
     - Rigid-body inertia of a spheroid of mass m, ``Ix = 2/5 m b²``,
       ``Iy = Iz = 1/5 m (a² + b²)``, moved from the CG to the CO by
-      ``M_RB = Hᵀ(r_bg) M_CG H(r_bg)`` (Sec. 3.3), and added mass
+      ``M_RB = Hᵀ(r_bg) M_CG H(r_bg)`` (Ch. 3), and added mass
       ``M_A = diag(k1 m, k2 m, k2 m, r44 Ix, k' Iy, k' Iy)`` from Lamb's k-factors
       (:func:`lamb_k_factors`).
     - Coriolis–centripetal forces from the inertia matrices,
       ``C(ν)ν = [ν2 × a1; ν1 × a1 + ν2 × a2]`` with ``a1 = M11 ν1 + M12 ν2``,
-      ``a2 = M21 ν1 + M22 ν2`` (Sec. 3.3, Thm. 3.2; Sec. 6.3 for C_A). As in Fossen's
+      ``a2 = M21 ν1 + M22 ν2`` (Ch. 3, Thm. 3.2; Ch. 6 for C_A). As in Fossen's
       REMUS model, the destabilising Munk moments (the ``ν1 × a1`` part of C_A) are left
       out, because the fin model has no lift from the fins' own incidence to balance them.
     - Linear damping ``diag(M11/T_u, M22/T_v, M33/T_w, 2ζ_p ω_p M44, 2ζ_q ω_q M55,
@@ -100,9 +100,9 @@ class Remus100:
       vertical plane (``C_L = C_Lα α``, ``C_Lα = π A/(1 + sqrt(1 + (A/2)²))``,
       ``C_D = C_D0 + C_L²/(π e_O A)``, Beard & McLain 2012, as used in Fossen 2021
       Sec. 8.4.2), and cross-flow drag by strip theory in sway/yaw and heave/pitch
-      (``Y = −½ρ D C_d ∫ |v + x r|(v + x r) dx`` and its moment, Sec. 6.4), integrated in
+      (``Y = −½ρ D C_d ∫ |v + x r|(v + x r) dx`` and its moment, Ch. 6), integrated in
       closed form over the hull.
-    - Restoring forces of a submerged body, ``g(η)`` (Sec. 4.1), with W = m g and
+    - Restoring forces of a submerged body, ``g(η)`` (Ch. 4), with W = m g and
       B = buoyancy_ratio · W.
     - Control forces: rudder ``Y_r = −½ρ U_h² A_r C_Lr δ_r`` at ``x_r = −L/2`` (moment
       ``N = x_r Y_r``, positive δ_r → starboard turn); stern planes
@@ -294,7 +294,7 @@ class Remus100:
         cf, sf = math.cos(phi), math.sin(phi)
         ct, st = math.cos(theta), math.sin(theta)
         cp, sp = math.cos(psi), math.sin(psi)
-        # Kinematics (Fossen 2021, Sec. 2.2.1)
+        # Kinematics (Fossen 2021, Ch. 2)
         xd = cp * ct * u + (-sp * cf + cp * st * sf) * v + (sp * sf + cp * cf * st) * w
         yd = sp * ct * u + (cp * cf + sf * st * sp) * v + (-cp * sf + st * sp * cf) * w
         zd = -st * u + ct * sf * v + ct * cf * w
@@ -341,7 +341,7 @@ class Remus100:
         iy0, iy1 = _crossflow_integrals(v, rr, self._a)
         iz0, iz1 = _crossflow_integrals(w, -qr, self._a)
         k_cf = self._k_cf
-        # Restoring forces (Fossen 2021, Sec. 4.1)
+        # Restoring forces (Fossen 2021, Ch. 4)
         wb = self._w_minus_b
         mx, my, mz = self._mx, self._my, self._mz
         r0 = wb * st

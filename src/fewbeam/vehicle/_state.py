@@ -90,7 +90,7 @@ class VehicleState:
     position_ned_m
         Position of the body origin in the NED world frame (m), shape ``(3,)``; ``z`` is depth.
     euler_rad
-        Euler angles ``(roll, pitch, yaw)`` (rad), zyx convention (Fossen 2021, Sec. 2.2.1),
+        Euler angles ``(roll, pitch, yaw)`` (rad), zyx convention (Fossen 2021, Ch. 2),
         shape ``(3,)``. Yaw is the heading, clockwise from north.
     velocity_body_mps
         Linear velocity ``(u, v, w)`` in the body frame (m/s), shape ``(3,)``.
@@ -179,7 +179,7 @@ class VehicleState:
         return float(self.rates_body_rps[2])
 
     def velocity_ned_mps(self) -> FloatArray:
-        """Velocity over ground in NED (m/s), ``R(Θ) v`` (Fossen 2021, Sec. 2.2.1)."""
+        """Velocity over ground in NED (m/s), ``R(Θ) v`` (Fossen 2021, Ch. 2)."""
         return rotation_body2ned(*(float(a) for a in self.euler_rad)) @ self.velocity_body_mps
 
     def to_nav_state(self, altitude_m: float | None = None) -> NavState:
@@ -206,7 +206,7 @@ class VehicleState:
 
 
 def rotation_body2ned(roll_rad: float, pitch_rad: float, yaw_rad: float) -> FloatArray:
-    """Rotation matrix ``R_zyx(φ, θ, ψ)`` from body to NED (Fossen 2021, Sec. 2.2.1).
+    """Rotation matrix ``R_zyx(φ, θ, ψ)`` from body to NED (Fossen 2021, Ch. 2).
 
     Examples
     --------
