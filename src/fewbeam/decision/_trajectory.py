@@ -219,7 +219,10 @@ class TrajectoryEnsemble:
         """Draw ``n_per_action`` trajectories for each action.
 
         The first trajectory of each action is its nominal one (all draws zero), so that
-        the ensemble always contains the commanded manoeuvre itself.
+        the ensemble always contains the commanded manoeuvre itself. Mirrored actions
+        (``left``/``right``, ``up``/``down``) share their draws: their trajectories are
+        exact mirror images. Draws are made for all three groups whatever the subset of
+        actions, so a subset sees the same trajectories as the full set.
         """
         unknown = [a for a in actions if a not in _COMMAND_SIGN]
         if unknown:
@@ -227,8 +230,16 @@ class TrajectoryEnsemble:
         if n_per_action < 1:
             raise ConfigError(f"must be >= 1, got {n_per_action!r}", key="n_trajectories")
         acts = tuple(actions)
-        z = rng.standard_normal((len(acts), n_per_action, 3))
-        z[:, 0, :] = 0.0
+        # Mirrored actions share their draws (common random numbers), so that left and
+        # right (up and down) are exact mirror images and their comparison carries no
+        # sampling noise.
+        draws: dict[str, npt.NDArray[np.float64]] = {}
+        for group in (("straight",), ("left", "right"), ("up", "down")):
+            z_group = rng.standard_normal((n_per_action, 3))
+            z_group[0, :] = 0.0
+            for name in group:
+                draws[name] = z_group
+        z = np.stack([draws[a] for a in acts])
         yaw = np.empty((len(acts), n_per_action))
         pitch = np.empty((len(acts), n_per_action))
         for a, name in enumerate(acts):
