@@ -1,0 +1,484 @@
+"""The ``fewbeam`` command line: parse, load, call, save, report, exit code.
+
+Three layers (after rosbags' CLI):
+
+1. the parser (typer): options and arguments, nothing else;
+2. command functions ``cmd_*``: validate the input, call the library, print results, and
+   return an exit code; they never raise for bad input;
+3. library functions (``fewbeam.scenario``, ``fewbeam.io``, ...) that raise and never exit.
+
+Exit codes: 0 success; 1 a failure of the run (or a command this build lacks); 2 bad input
+(:class:`~fewbeam.errors.ConfigError`, :class:`~fewbeam.errors.InputError`,
+:class:`~fewbeam.errors.FileFormatError`, or a usage error); 130 interrupted. Errors are one
+line each on stderr, ``error: ...``; ``--debug`` shows the traceback instead.
+See ``docs/cli.md``.
+"""
+
+from __future__ import annotations
+
+import importlib
+import json
+import sys
+from collections.abc import Callable, Sequence
+from pathlib import Path
+from typing import Annotated, Any, Literal
+
+import typer
+from rich.console import Console
+from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
+from rich.table import Table
+
+from fewbeam import __version__
+from fewbeam.errors import ConfigError, FewbeamError, FileFormatError, InputError
+
+__all__ = ["EXIT_BAD_INPUT", "EXIT_FAILURE", "EXIT_INTERRUPTED", "EXIT_OK", "app", "main"]
+
+EXIT_OK = 0
+EXIT_FAILURE = 1
+EXIT_BAD_INPUT = 2
+EXIT_INTERRUPTED = 130
+
+#: Errors that mean "the input is wrong" (exit 2) rather than "the run failed" (exit 1).
+BAD_INPUT_ERRORS: tuple[type[FewbeamError], ...] = (ConfigError, InputError, FileFormatError)
+
+#: Library entry points of the commands, imported when the command runs.
+ENTRY_POINTS: dict[str, tuple[str, str]] = {
+    "run": ("fewbeam.scenario", "run_scenario"),
+    "replay": ("fewbeam.scenario", "replay_log"),
+    "export": ("fewbeam.io", "export_bag"),
+    "read_log": ("fewbeam.io", "read_run_log"),
+    "import": ("fewbeam.io", "import_bag"),
+    "write_log": ("fewbeam.io", "write_run_log"),
+    "campaign": ("fewbeam.campaign", "run_campaign"),
+    "load_campaign": ("fewbeam.campaign", "load_campaign"),
+    "bench": ("fewbeam.bench", "run_benchmarks"),
+}
+
+
+class _UnavailableError(Exception):
+    """A command whose library function is not part of this build."""
+
+
+def _stderr() -> Console:
+    return Console(file=sys.stderr, soft_wrap=True, highlight=False, markup=False)
+
+
+def _stdout() -> Console:
+    return Console(file=sys.stdout, soft_wrap=True, highlight=False)
+
+
+def _entry(name: str, command: str) -> Callable[..., Any]:
+    """The library function behind ``command``, or :class:`_UnavailableError`."""
+    module_name, attr = ENTRY_POINTS[name]
+    try:
+        module = importlib.import_module(module_name)
+    except ModuleNotFoundError as exc:
+        if exc.name and module_name.startswith(exc.name):
+            raise _UnavailableError(command) from None
+        raise
+    func = getattr(module, attr, None)
+    if not callable(func):
+        raise _UnavailableError(command)
+    return func  # type: ignore[no-any-return]
+
+
+def error_lines(exc: BaseException) -> list[str]:
+    """``error: ...`` lines for an exception: one per line of its message.
+
+    >>> error_lines(ConfigError("a.toml: x: expected a number (got 'q')"))
+    ["error: a.toml: x: expected a number (got 'q')"]
+    """
+    text = str(exc).strip() or type(exc).__name__
+    return [f"error: {line}" for line in text.splitlines() if line.strip()]
+
+
+def guarded(command: str, func: Callable[[], int], *, debug: bool = False) -> int:
+    """Run a command function, turning errors into ``error:`` lines and exit codes.
+
+    Parameters
+    ----------
+    command
+        The command's name (for "not available" messages).
+    func
+        The command body; returns an exit code.
+    debug
+        Let exceptions through with their tracebacks.
+    """
+    err = _stderr()
+    try:
+        return func()
+    except KeyboardInterrupt:
+        if debug:
+            raise
+        err.print("interrupted")
+        return EXIT_INTERRUPTED
+    except _UnavailableError as exc:
+        err.print(f"error: {exc} is not available in this build")
+        return EXIT_FAILURE
+    except BAD_INPUT_ERRORS as exc:
+        if debug:
+            raise
+        for line in error_lines(exc):
+            err.print(line)
+        return EXIT_BAD_INPUT
+    except FewbeamError as exc:
+        if debug:
+            raise
+        for line in error_lines(exc):
+            err.print(line)
+        return EXIT_FAILURE
+    except OSError as exc:
+        if debug:
+            raise
+        where = f"{exc.filename}: " if exc.filename else ""
+        err.print(f"error: {where}{exc.strerror or exc}")
+        return EXIT_FAILURE
+
+
+# --------------------------------------------------------------------- command functions
+def cmd_scenarios() -> int:
+    """List the shipped scenarios."""
+    from fewbeam.scenario._config_load import list_scenarios
+
+    table = Table(show_header=True, header_style="bold", box=None)
+    table.add_column("name")
+    table.add_column("description")
+    for name, description in list_scenarios():
+        table.add_row(name, description)
+    _stdout().print(table)
+    return EXIT_OK
+
+
+def _print_summary(summary: Any, out_dir: Path) -> None:
+    console = _stdout()
+    if not isinstance(summary, dict):
+        summary = getattr(summary, "summary", None)
+    if not isinstance(summary, dict):
+        console.print(f"outputs in {out_dir}")
+        return
+    keys = (
+        "scenario",
+        "seed",
+        "n_pings",
+        "collided",
+        "min_clearance_m",
+        "first_takeover_range_m",
+        "takeover_fraction",
+        "false_alarm_count",
+        "mission_completed",
+    )
+    table = Table(show_header=False, box=None)
+    table.add_column("key", style="bold")
+    table.add_column("value")
+    for key in keys:
+        if key in summary:
+            value = summary[key]
+            text = f"{value:.3g}" if isinstance(value, float) else json.dumps(value)
+            table.add_row(key, text)
+    console.print(table)
+    console.print(f"outputs in {out_dir}")
+
+
+def cmd_run(scenario: str, out: Path | None, sets: Sequence[str], *, quiet: bool = False) -> int:
+    """Run a scenario (a file or a shipped name) in closed loop and write its outputs."""
+    from fewbeam.io._toml import parse_overrides
+    from fewbeam.scenario._config_load import load_scenario
+
+    sc = load_scenario(scenario, overrides=parse_overrides(sets))
+    run_scenario = _entry("run", "run")
+    out_dir = out if out is not None else Path("runs") / sc.scenario.name
+    if quiet or not sys.stderr.isatty():
+        result = run_scenario(sc, out_dir)
+    else:
+        with Progress(
+            TextColumn(f"[bold]{sc.scenario.name}"),
+            BarColumn(),
+            TextColumn("{task.percentage:>3.0f}%"),
+            TimeRemainingColumn(),
+            console=_stderr(),
+            transient=True,
+        ) as bar:
+            task = bar.add_task("run", total=1.0)
+
+            def progress(fraction: float) -> None:
+                bar.update(task, completed=min(max(float(fraction), 0.0), 1.0))
+
+            result = run_scenario(sc, out_dir, progress=progress)
+    _print_summary(getattr(result, "summary", result), out_dir)
+    return EXIT_OK
+
+
+def parse_sensitivities(text: str) -> tuple[float, ...]:
+    """``"4,7,10"`` → ``(4.0, 7.0, 10.0)``; each a finite number >= 0 (dB).
+
+    >>> parse_sensitivities("4, 7,10")
+    (4.0, 7.0, 10.0)
+    >>> parse_sensitivities("4,x")
+    Traceback (most recent call last):
+    ...
+    fewbeam.errors.InputError: --sensitivity: expected numbers of dB >= 0, e.g. 4,7,10 (got '4,x')
+    """
+    try:
+        values = tuple(float(v) for v in text.split(",") if v.strip())
+    except ValueError:
+        values = ()
+    if not values or any(not (v >= 0.0 and v < float("inf")) for v in values):
+        raise InputError(f"--sensitivity: expected numbers of dB >= 0, e.g. 4,7,10 (got {text!r})")
+    return values
+
+
+def _existing(path: Path, what: str) -> Path:
+    if not path.exists():
+        raise InputError(f"{path}: no such {what}")
+    return path
+
+
+def cmd_replay(log: Path, sensitivity: str | None, sets: Sequence[str], out: Path | None) -> int:
+    """Replay a recorded run (log or bag) through the avoider with other settings."""
+    from fewbeam.io._toml import parse_overrides
+
+    _existing(log, "run log or bag")
+    sens = parse_sensitivities(sensitivity) if sensitivity is not None else None
+    overrides = parse_overrides(sets)
+    replay = _entry("replay", "replay")
+    out_dir = out if out is not None else Path("runs") / f"replay-{log.stem}"
+    result = replay(log, out_dir, sensitivities=sens, overrides=overrides)
+    _print_summary(getattr(result, "summary", result), out_dir)
+    return EXIT_OK
+
+
+def cmd_export(log: Path, to: Path, storage: str) -> int:
+    """Export a NetCDF run log to a ROS 2 bag."""
+    _existing(log, "run log")
+    read_run_log = _entry("read_log", "export")
+    export_bag = _entry("export", "export")
+    written = export_bag(read_run_log(log), to, storage)
+    _stdout().print(f"wrote {written}")
+    return EXIT_OK
+
+
+def cmd_import(bag: Path, to: Path, layout: str) -> int:
+    """Import a ROS 2 bag into a NetCDF run log."""
+    _existing(bag, "bag")
+    import_bag = _entry("import", "import")
+    write_run_log = _entry("write_log", "import")
+    written = write_run_log(to, import_bag(bag, layout=layout))
+    _stdout().print(f"wrote {written}")
+    return EXIT_OK
+
+
+def cmd_campaign(
+    campaign: Path, workers: int | None, scheduler: str | None, out: Path | None
+) -> int:
+    """Run a Monte Carlo campaign (serial, local Dask workers, or a Dask scheduler)."""
+    _existing(campaign, "campaign file")
+    if workers is not None and scheduler is not None:
+        raise InputError("--workers and --scheduler: give one or the other, not both")
+    if workers is not None and workers < 1:
+        raise InputError(f"--workers: expected an integer >= 1 (got {workers})")
+    run_campaign = _entry("campaign", "campaign")
+    out_dir = out if out is not None else Path("runs") / campaign.stem
+    result = run_campaign(campaign, out_dir, workers=workers, scheduler=scheduler)
+    _stdout().print(str(result) if result is not None else f"results in {out_dir}")
+    return EXIT_OK
+
+
+def cmd_bench(quick: bool, json_file: Path | None) -> int:
+    """Run the benchmark suite."""
+    run_benchmarks = _entry("bench", "bench")
+    result = run_benchmarks(quick=quick, json_path=json_file)
+    if result is not None:
+        _stdout().print(str(result))
+    return EXIT_OK
+
+
+def cmd_validate(file: Path) -> int:
+    """Check a scenario or campaign file and report what it holds."""
+    from fewbeam.io._toml import load_toml
+    from fewbeam.scenario._config_build import build_run_setup
+    from fewbeam.scenario._config_load import load_scenario
+
+    data = load_toml(file)
+    if "campaign" in data:
+        load_campaign = _entry("load_campaign", "validate of campaign files")
+        load_campaign(file)
+        _stdout().print(f"ok: {file}: a valid campaign")
+        return EXIT_OK
+    sc = load_scenario(file)
+    setup = build_run_setup(sc)
+    _stdout().print(
+        f"ok: {file}: scenario {sc.scenario.name!r}, {sc.scenario.duration_s:g} s, "
+        f"{len(setup.world.targets)} target(s), {len(setup.world.boats)} boat(s), "
+        f"{setup.geometry.n_beams} beams x {setup.geometry.n_bins} bins, "
+        f"{sc.vehicle.model} vehicle, {len(setup.mission.waypoints)} waypoints"
+    )
+    return EXIT_OK
+
+
+# ------------------------------------------------------------------------------- parser
+app = typer.Typer(
+    name="fewbeam",
+    help="Collision avoidance for small AUVs with a few-beam forward-looking sonar.",
+    add_completion=False,
+    no_args_is_help=True,
+    pretty_exceptions_enable=False,
+    rich_markup_mode=None,
+    context_settings={"help_option_names": ["-h", "--help"]},
+)
+
+_DEBUG = {"on": False}
+
+
+def _finish(command: str, func: Callable[[], int]) -> None:
+    code = guarded(command, func, debug=_DEBUG["on"])
+    if code != EXIT_OK:
+        raise typer.Exit(code)
+
+
+def _version(value: bool) -> None:
+    if value:
+        typer.echo(f"fewbeam {__version__}")
+        raise typer.Exit(EXIT_OK)
+
+
+@app.callback()
+def _root(
+    version: Annotated[
+        bool,
+        typer.Option("--version", callback=_version, is_eager=True, help="Print the version."),
+    ] = False,
+    debug: Annotated[
+        bool, typer.Option("--debug", help="Show tracebacks instead of one-line errors.")
+    ] = False,
+) -> None:
+    """Collision avoidance for small AUVs with a few-beam forward-looking sonar."""
+    _DEBUG["on"] = debug
+
+
+SetOption = Annotated[
+    list[str] | None,
+    typer.Option(
+        "--set",
+        metavar="KEY=VALUE",
+        help="Override a dotted key with a TOML value, e.g. avoider.sensitivity_db=4 (repeatable).",
+    ),
+]
+OutOption = Annotated[Path | None, typer.Option("--out", help="Output directory.")]
+
+
+@app.command("scenarios")
+def _scenarios() -> None:
+    """List the shipped scenarios."""
+    _finish("scenarios", cmd_scenarios)
+
+
+@app.command("run")
+def _run(
+    scenario: Annotated[str, typer.Argument(help="A scenario file, or a shipped name.")],
+    out: OutOption = None,
+    sets: SetOption = None,
+    quiet: Annotated[bool, typer.Option("--quiet", help="No progress bar.")] = False,
+) -> None:
+    """Run a scenario in closed loop; write run.nc, summary.json and figures."""
+    _finish("run", lambda: cmd_run(scenario, out, sets or [], quiet=quiet))
+
+
+@app.command("demo")
+def _demo(out: OutOption = None) -> None:
+    """Re-enact the Claytor Lake field trial (the claytor scenario) into runs/demo."""
+    _finish("demo", lambda: cmd_run("claytor", out if out is not None else Path("runs/demo"), []))
+
+
+@app.command("replay")
+def _replay(
+    log: Annotated[Path, typer.Argument(help="A run log (.nc) or a ROS 2 bag.")],
+    sensitivity: Annotated[
+        str | None,
+        typer.Option("--sensitivity", help="Sensitivities to compare (dB), e.g. 4,7,10."),
+    ] = None,
+    sets: SetOption = None,
+    out: OutOption = None,
+) -> None:
+    """Replay a recorded mission through the avoider with other settings."""
+    _finish("replay", lambda: cmd_replay(log, sensitivity, sets or [], out))
+
+
+@app.command("export")
+def _export(
+    log: Annotated[Path, typer.Argument(help="A run log (.nc).")],
+    to: Annotated[Path, typer.Option("--to", help="The bag directory to write.")],
+    storage: Annotated[
+        Literal["sqlite3", "mcap"], typer.Option("--storage", help="Bag storage.")
+    ] = "sqlite3",
+) -> None:
+    """Export a run log to a ROS 2 bag."""
+    _finish("export", lambda: cmd_export(log, to, storage))
+
+
+@app.command("import")
+def _import(
+    bag: Annotated[Path, typer.Argument(help="A ROS 2 bag (directory or .mcap).")],
+    to: Annotated[Path, typer.Option("--to", help="The run log (.nc) to write.")],
+    layout: Annotated[
+        Literal["range-major", "beam-major"],
+        typer.Option("--layout", help="Image layout of the pings in the bag."),
+    ] = "range-major",
+) -> None:
+    """Import a ROS 2 bag into a run log."""
+    _finish("import", lambda: cmd_import(bag, to, layout))
+
+
+@app.command("campaign")
+def _campaign(
+    campaign: Annotated[Path, typer.Argument(help="A campaign file (TOML).")],
+    workers: Annotated[
+        int | None, typer.Option("--workers", help="Local worker processes.")
+    ] = None,
+    scheduler: Annotated[
+        str | None, typer.Option("--scheduler", help="Address of a Dask scheduler.")
+    ] = None,
+    out: OutOption = None,
+) -> None:
+    """Run a Monte Carlo campaign; results as Parquet, resumable."""
+    _finish("campaign", lambda: cmd_campaign(campaign, workers, scheduler, out))
+
+
+@app.command("bench")
+def _bench(
+    quick: Annotated[bool, typer.Option("--quick", help="A short run.")] = False,
+    json_file: Annotated[
+        Path | None, typer.Option("--json", help="Also write the results as JSON.")
+    ] = None,
+) -> None:
+    """Benchmark the avoider and the simulator on this machine."""
+    _finish("bench", lambda: cmd_bench(quick, json_file))
+
+
+@app.command("validate")
+def _validate(file: Annotated[Path, typer.Argument(help="A scenario or campaign file.")]) -> None:
+    """Check a scenario or campaign file and report."""
+    _finish("validate", lambda: cmd_validate(file))
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Console entry point: run the CLI and return its exit code.
+
+    Parameters
+    ----------
+    argv
+        Arguments without the program name (default: ``sys.argv[1:]``).
+    """
+    try:
+        app(
+            args=list(argv) if argv is not None else None, prog_name="fewbeam", standalone_mode=True
+        )
+    except SystemExit as exc:
+        code = exc.code
+        if code is None:
+            return EXIT_OK
+        return code if isinstance(code, int) else EXIT_FAILURE
+    return EXIT_OK
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())
