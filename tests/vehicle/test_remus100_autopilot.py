@@ -12,6 +12,7 @@ from fewbeam.vehicle import (
     Remus100,
     Remus100Autopilot,
     Remus100AutopilotGains,
+    Remus100Params,
     Remus100Vehicle,
     Setpoints,
     VehicleState,
@@ -123,3 +124,18 @@ def test_vehicle_bad_setpoints() -> None:
     s = VehicleState.initial([0, 0, 10], 0.0, 1.5)
     with pytest.raises(InputError, match="setpoints must be Setpoints"):
         Remus100Vehicle().step(s, None, 0.1)  # type: ignore[arg-type]
+
+
+def test_default_internal_step_converges_to_a_fine_step() -> None:
+    # the default RK4 step (0.05 s) against a 0.005 s reference on a turning dive
+    sp = Setpoints(heading_rad=1.0, depth_m=15.0, speed_mps=1.8)
+    finals = []
+    for h in (None, 0.005):
+        params = Remus100Params() if h is None else Remus100Params(internal_step_s=h)
+        veh = Remus100Vehicle(params)
+        s = VehicleState.initial([0, 0, 10], 0.0, 1.5)
+        for _ in range(300):
+            s = veh.step(s, sp, 0.1)
+        finals.append(s)
+    assert np.linalg.norm(finals[0].position_ned_m - finals[1].position_ned_m) < 0.05
+    assert abs(finals[0].heading_rad - finals[1].heading_rad) < math.radians(0.2)

@@ -72,7 +72,8 @@ class Remus100Params:
         Factor on the propeller's roll moment (0.1, as in Fossen's model to match
         experiments).
     internal_step_s
-        RK4 integration step (0.02 s).
+        RK4 integration step (0.05 s; 2 cm from a 0.005 s reference after a 60 s, 108 m
+        manoeuvre). The autopilot runs at this step too.
 
     Raises
     ------
@@ -121,7 +122,7 @@ class Remus100Params:
     kq_max: float = 0.0312
     ja_max: float = 0.6632
     prop_torque_scale: float = 0.1
-    internal_step_s: float = 0.02
+    internal_step_s: float = 0.05
 
     def __post_init__(self) -> None:
         where = "Remus100Params"
