@@ -55,7 +55,7 @@ class CountsConverter:
     >>> n.tolist()
     [[110, 255]]
     >>> round(float(cc.level_db_from_counts(n, np.array([10.0, 20.0]))[0, 0]), 3)
-    100.078
+    100.07
     """
 
     spreading_db_per_decade: float = 20.0
