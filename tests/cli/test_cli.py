@@ -1,0 +1,177 @@
+"""The ``fewbeam`` CLI, run in-process: exit codes, one-line errors, no tracebacks."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import pytest
+from typer.testing import CliRunner
+
+import fewbeam
+from fewbeam import cli
+from fewbeam.errors import CampaignError, ConfigError
+
+MINIMAL = """
+[scenario]
+name = "t"
+duration_s = 10.0
+
+[vehicle]
+model = "kinematic"
+
+[sonar]
+layout = "paper_9beam"
+
+[mission]
+kind = "waypoints"
+waypoints_ned_m = [[50.0, 0.0, 10.0]]
+"""
+
+
+@pytest.fixture
+def runner() -> CliRunner:
+    return CliRunner()
+
+
+def invoke(runner: CliRunner, *args: str) -> Any:
+    return runner.invoke(cli.app, list(args), prog_name="fewbeam")
+
+
+def write(tmp_path: Path, text: str, name: str = "s.toml") -> Path:
+    path = tmp_path / name
+    path.write_text(text, encoding="utf-8")
+    return path
+
+
+def test_version(runner: CliRunner) -> None:
+    result = invoke(runner, "--version")
+    assert result.exit_code == 0
+    assert result.stdout.strip() == f"fewbeam {fewbeam.__version__}"
+
+
+def test_scenarios_lists_claytor(runner: CliRunner) -> None:
+    result = invoke(runner, "scenarios")
+    assert result.exit_code == 0
+    assert "claytor" in result.stdout
+    assert "head_on_sphere" in result.stdout
+
+
+def test_run_with_misspelled_key_prints_one_line_and_exits_2(
+    runner: CliRunner, tmp_path: Path
+) -> None:
+    path = write(tmp_path, MINIMAL.replace("[sonar]", "[sonar]\nlayuot = 3"))
+    out = tmp_path / "out"
+    result = invoke(runner, "run", str(path), "--out", str(out))
+    assert result.exit_code == 2
+    assert result.stderr.splitlines() == [
+        f"error: {path}: sonar.layuot: unknown key; did you mean 'layout'?"
+    ]
+    assert "Traceback" not in result.output
+    assert not out.exists()  # nothing half-written
+
+
+def test_run_set_is_validated_like_the_file(runner: CliRunner, tmp_path: Path) -> None:
+    path = write(tmp_path, MINIMAL)
+    result = invoke(runner, "run", str(path), "--set", "avoider.c_d=1.5")
+    assert result.exit_code == 2
+    assert result.stderr.splitlines() == [
+        f"error: {path}: avoider.c_d: expected a value <= 1.0 (got 1.5, from --set)"
+    ]
+    result = invoke(runner, "run", str(path), "--set", "avoider.c_d")
+    assert result.exit_code == 2
+    assert result.stderr.startswith("error: --set 'avoider.c_d': expected key=value")
+
+
+def test_run_calls_the_runner_with_overrides_and_prints_summary(
+    runner: CliRunner, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    calls: list[tuple[Any, Path]] = []
+
+    def fake_run(scenario: Any, out_dir: Path, progress: Any = None) -> dict[str, Any]:
+        calls.append((scenario, out_dir))
+        return {"scenario": scenario.scenario.name, "collided": False, "n_pings": 100}
+
+    real_entry = cli._entry
+    monkeypatch.setattr(
+        cli,
+        "_entry",
+        lambda name, command: fake_run if name == "run" else real_entry(name, command),
+    )
+    path = write(tmp_path, MINIMAL)
+    out = tmp_path / "o"
+    result = invoke(runner, "run", str(path), "--out", str(out), "--set", "scenario.seed=9")
+    assert result.exit_code == 0, result.output
+    ((scenario, out_dir),) = calls
+    assert scenario.scenario.seed == 9
+    assert out_dir == out
+    assert "collided" in result.stdout
+    assert "false" in result.stdout
+    result = invoke(runner, "demo")
+    assert result.exit_code == 0
+    assert calls[-1][0].scenario.name == "claytor"
+    assert calls[-1][1] == Path("runs/demo")
+
+
+def test_validate(runner: CliRunner, tmp_path: Path) -> None:
+    result = invoke(runner, "validate", str(write(tmp_path, MINIMAL)))
+    assert result.exit_code == 0
+    assert result.stdout.startswith("ok: ")
+    broken = write(tmp_path, MINIMAL + "\n[lake\n", "broken.toml")
+    result = invoke(runner, "validate", str(broken))
+    assert result.exit_code == 2
+    (line,) = result.stderr.splitlines()
+    assert line.startswith(f"error: {broken}: line ")
+    assert "invalid TOML" in line
+    result = invoke(runner, "validate", str(tmp_path / "none.toml"))
+    assert result.exit_code == 2
+    assert result.stderr.strip() == f"error: {tmp_path / 'none.toml'}: no such file"
+
+
+def test_bad_options_exit_2(runner: CliRunner, tmp_path: Path) -> None:
+    log = write(tmp_path, "", "run.nc")
+    result = invoke(runner, "replay", str(log), "--sensitivity", "4,x")
+    assert result.exit_code == 2
+    assert result.stderr.startswith("error: --sensitivity: expected numbers")
+    camp = write(tmp_path, "[campaign]\n", "c.toml")
+    result = invoke(runner, "campaign", str(camp), "--workers", "2", "--scheduler", "tcp://x")
+    assert result.exit_code == 2
+    result = invoke(runner, "export", str(tmp_path / "missing.nc"), "--to", str(tmp_path / "b"))
+    assert result.exit_code == 2
+    assert result.stderr.strip() == f"error: {tmp_path / 'missing.nc'}: no such run log"
+    assert invoke(runner, "no-such-command").exit_code == 2
+
+
+def test_guarded_maps_errors_to_exit_codes(capsys: pytest.CaptureFixture[str]) -> None:
+    def raises(exc: BaseException) -> Any:
+        def body() -> int:
+            raise exc
+
+        return body
+
+    assert cli.guarded("x", raises(ConfigError("f.toml: k: expected a number"))) == 2
+    assert capsys.readouterr().err == "error: f.toml: k: expected a number\n"
+    assert cli.guarded("x", raises(CampaignError("results file is foreign"))) == 1
+    assert capsys.readouterr().err == "error: results file is foreign\n"
+    assert cli.guarded("x", raises(KeyboardInterrupt())) == 130
+    assert capsys.readouterr().err == "interrupted\n"
+    assert cli.guarded("bench", raises(cli._UnavailableError("bench"))) == 1
+    assert capsys.readouterr().err == "error: bench is not available in this build\n"
+    with pytest.raises(ConfigError):
+        cli.guarded("x", raises(ConfigError("boom")), debug=True)
+
+
+def test_unavailable_entry_point(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setitem(cli.ENTRY_POINTS, "bench", ("fewbeam.no_such_module", "f"))
+    with pytest.raises(cli._UnavailableError):
+        cli._entry("bench", "bench")
+    monkeypatch.setitem(cli.ENTRY_POINTS, "bench", ("fewbeam.errors", "no_such_function"))
+    with pytest.raises(cli._UnavailableError):
+        cli._entry("bench", "bench")
+
+
+def test_main_returns_exit_code(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    path = write(tmp_path, MINIMAL.replace("duration_s = 10.0", "duration_s = -1.0"))
+    assert cli.main(["validate", str(path)]) == 2
+    assert capsys.readouterr().err.count("\n") == 1
+    assert cli.main(["--version"]) == 0
