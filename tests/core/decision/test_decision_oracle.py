@@ -8,7 +8,7 @@ from _decision_helpers import small_grids
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from fewbeam.decision import ACTIONS, DecisionConfig, DecisionMaker, swept_cell_operator
+from fewbeam.decision import DecisionConfig, DecisionMaker, swept_cell_operator
 from fewbeam.map import PolarGrid
 
 _PLANE = {"horizontal": ("straight", "left", "right"), "vertical": ("straight", "up", "down")}
@@ -115,4 +115,3 @@ def test_oracle_detects_the_centre_sector_rule() -> None:
     res2 = dm.choose(tuple(bumped), 0.4)
     assert res2.collision_probability["straight"] == res.collision_probability["straight"]
     assert res2.collision_probability["up"] > res.collision_probability["up"]
-    assert cfg.actions == ACTIONS

@@ -376,9 +376,10 @@ def test_operator_cache_is_keyed_by_quantised_speed_and_bounded() -> None:
 
 
 def test_zero_speed_scores_every_action_alike() -> None:
-    res = _choose("3d", _random_maps("3d", 1))
+    """At rest (below the control speed) every action is the straight trajectory set."""
     dm = _with("3d")
     r0 = dm.choose(tuple(_random_maps("3d", 1)), 0.0)
     assert len(set(r0.collision_probability.values())) == 1
     assert r0.best_action == "straight"
-    assert res is not r0
+    r1 = dm.choose(tuple(_random_maps("3d", 1)), 1.5)
+    assert len(set(r1.collision_probability.values())) > 1
