@@ -15,7 +15,7 @@ from fewbeam.errors import InputError
 from fewbeam.map import PolarGrid
 from fewbeam.motion._config import MotionConfig
 from fewbeam.motion._distribution import Marginal, MotionDistribution
-from fewbeam.motion._rotation import sector_overlap
+from fewbeam.motion._rotation import sector_overlap, sector_overlaps
 from fewbeam.motion._translation import SparseOperator, ray_directions, translation_operator
 
 __all__ = ["Propagator"]
@@ -24,6 +24,10 @@ K = TypeVar("K", bound=Hashable)
 V = TypeVar("V")
 Key3 = tuple[int, int, int]
 FArray = npt.NDArray[np.float64]
+_ZERO = Marginal.fixed(0.0)
+#: Merged translation samples above which a recurring set's averaged operator is built.
+_AVERAGE_FROM = 4
+_OFFSET = 1 << 20
 
 
 class _LRU(Generic[K, V]):
@@ -83,8 +87,9 @@ class Propagator:
 
     Translation operators are cached per displacement rounded to the lattice
     ``config.displacement_step_m`` (LRU, ``config.cache_size`` entries); for the sum rule
-    the velocity-averaged operator of a recurring set of samples is cached as well (built
-    the second time the same set is seen), so a ping costs one sparse product when the
+    the velocity-averaged operator is cached as well, built when the same set of more than
+    four lattice displacements recurs on consecutive pings (a steady or unknown-navigation
+    distribution), so a ping costs one sparse product when the
     distribution repeats and one per distinct lattice displacement when it changes. Rotation
     weights are exact (interval overlaps) and cheap; their velocity averages are cached.
 
@@ -130,7 +135,7 @@ class Propagator:
         self._rays = ray_directions(grid, cfg.quadrature_points)
         self._ops: _LRU[Key3, SparseOperator] = _LRU(cfg.cache_size)
         self._mix: _LRU[tuple[tuple[Key3, float], ...], SparseOperator] = _LRU(cfg.cache_size)
-        self._seen: _LRU[tuple[tuple[Key3, float], ...], bool] = _LRU(4 * cfg.cache_size)
+        self._last_mix: tuple[tuple[Key3, float], ...] | None = None
         self._rot: _LRU[tuple[object, ...], FArray] = _LRU(cfg.cache_size)
         self._use_yaw = grid.kind in ("3d", "horizontal")
         self._use_pitch = grid.kind in ("3d", "vertical")
@@ -202,13 +207,15 @@ class Propagator:
     # ----------------------------------------------------------- translation
     def _merged_keys(self, distribution: MotionDistribution, tau_s: float) -> dict[Key3, float]:
         d = distribution.translation_mps * tau_s
-        keys = np.rint(d / self._cfg.displacement_step_m).astype(np.int64)
-        merged: dict[Key3, float] = {}
-        for (a, b, c), w in zip(
-            keys.tolist(), distribution.translation_weights.tolist(), strict=True
-        ):
-            merged[(a, b, c)] = merged.get((a, b, c), 0.0) + w
-        return merged
+        keys = np.rint(d / self._cfg.displacement_step_m).astype(np.int64) + _OFFSET
+        code = (keys[:, 0] << 42) | (keys[:, 1] << 21) | keys[:, 2]
+        uniq, inverse = np.unique(code, return_inverse=True)
+        weights = np.bincount(inverse.reshape(-1), weights=distribution.translation_weights)
+        mask = (1 << 21) - 1
+        return {
+            (int(c >> 42) - _OFFSET, int((c >> 21) & mask) - _OFFSET, int(c & mask) - _OFFSET): w
+            for c, w in zip(uniq.tolist(), weights.tolist(), strict=True)
+        }
 
     def _translate(
         self, p: FArray, distribution: MotionDistribution, tau_s: float, prior: float
@@ -228,10 +235,9 @@ class Propagator:
                 y = np.zeros_like(flat)
                 for key, w in merged.items():
                     y += w * (x if key == zero else self.translation_operator(key).matrix @ x)
-                if mix_key in self._seen:
+                if len(merged) > _AVERAGE_FROM and mix_key == self._last_mix:
                     self._mix.put(mix_key, self._average(merged))
-                else:
-                    self._seen.put(mix_key, True)
+                self._last_mix = mix_key
             out = np.clip(prior + y, 0.0, 1.0)
         else:
             out = np.zeros_like(flat)
@@ -268,9 +274,9 @@ class Propagator:
         cached = self._rot.get(key)
         if cached is not None:
             return cached
-        out = self._overlap(axis, 0.0) * 0.0
-        for s, w in zip(shifts.tolist(), marginal.weights.tolist(), strict=True):
-            out += w * self._overlap(axis, s)
+        edges = self._grid.azimuth_edges_rad if axis == 0 else self._grid.elevation_edges_rad
+        stack = sector_overlaps(edges, shifts, "angle" if axis == 0 else "sine")
+        out: FArray = np.tensordot(marginal.weights, stack, axes=1)
         self._rot.put(key, out)
         return out
 
@@ -282,8 +288,8 @@ class Propagator:
     def _rotate(
         self, p: FArray, distribution: MotionDistribution, tau_s: float, prior: float
     ) -> FArray:
-        yaw = distribution.yaw_rate if self._use_yaw else Marginal.fixed(0.0)
-        pitch = distribution.pitch_rate if self._use_pitch else Marginal.fixed(0.0)
+        yaw = distribution.yaw_rate if self._use_yaw else _ZERO
+        pitch = distribution.pitch_rate if self._use_pitch else _ZERO
         if not (np.any(yaw.nodes * tau_s != 0.0) or np.any(pitch.nodes * tau_s != 0.0)):
             return p.copy()
         n_az, n_el, n_r = self._grid.shape

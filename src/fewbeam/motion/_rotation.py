@@ -24,7 +24,7 @@ from typing import Literal
 import numpy as np
 import numpy.typing as npt
 
-__all__ = ["sector_overlap"]
+__all__ = ["sector_overlap", "sector_overlaps"]
 
 
 def sector_overlap(
@@ -54,10 +54,27 @@ def sector_overlap(
     >>> sector_overlap(e, np.radians(5.0)).round(3).tolist()
     [[0.5, 0.5, 0.0], [0.0, 0.5, 0.5], [0.0, 0.0, 0.5]]
     """
+    out: npt.NDArray[np.float64] = sector_overlaps(
+        edges_rad, np.array([float(shift_rad)]), measure
+    )[0]
+    return out
+
+
+def sector_overlaps(
+    edges_rad: npt.ArrayLike,
+    shifts_rad: npt.ArrayLike,
+    measure: Literal["angle", "sine"] = "angle",
+) -> npt.NDArray[np.float64]:
+    """:func:`sector_overlap` for many shifts at once, shape ``(n_shifts, n, n)``."""
     e = np.asarray(edges_rad, dtype=np.float64)
-    lo = np.maximum(e[:-1, None], e[None, :-1] - shift_rad)
-    hi = np.minimum(e[1:, None], e[None, 1:] - shift_rad)
-    f = np.sin if measure == "sine" else (lambda x: x)
-    width = f(e[1:]) - f(e[:-1])
-    out = np.where(hi > lo, (f(hi) - f(np.minimum(lo, hi))) / width[:, None], 0.0)
-    return np.clip(out, 0.0, 1.0)
+    t = np.asarray(shifts_rad, dtype=np.float64).reshape(-1, 1, 1)
+    lo = np.maximum(e[None, :-1, None], e[None, None, :-1] - t)
+    hi = np.minimum(e[None, 1:, None], e[None, None, 1:] - t)
+    if measure == "sine":
+        width = np.sin(e[1:]) - np.sin(e[:-1])
+        num = np.sin(hi) - np.sin(np.minimum(lo, hi))
+    else:
+        width = np.diff(e)
+        num = hi - np.minimum(lo, hi)
+    out: npt.NDArray[np.float64] = np.clip(num / width[None, :, None], 0.0, 1.0)
+    return out
