@@ -5,6 +5,8 @@ loads the onboard core only (numpy and scipy); simulation, I/O, campaigns and fi
 when their subpackages are imported.
 """
 
+from fewbeam._health import Health, HealthFlag
+from fewbeam.avoider import Avoider, AvoiderConfig, Decision, Waypoint
 from fewbeam.errors import (
     CampaignError,
     ConfigError,
@@ -22,12 +24,17 @@ from fewbeam.sonar import Beam, Ping, SonarGeometry
 __version__ = "0.1.0"
 
 __all__ = [
+    "Avoider",
+    "AvoiderConfig",
     "Beam",
     "CampaignError",
     "ConfigError",
+    "Decision",
     "FewbeamError",
     "FileFormatError",
     "GeometryError",
+    "Health",
+    "HealthFlag",
     "InputError",
     "NavState",
     "NavStateError",
@@ -35,5 +42,6 @@ __all__ = [
     "PingError",
     "PolarGrid",
     "SonarGeometry",
+    "Waypoint",
     "__version__",
 ]

@@ -1,0 +1,677 @@
+"""The onboard avoider: one call per ping, propagate → update → choose.
+
+:class:`Avoider` owns the polar map, the background estimator, the motion propagators and
+the decision maker, and is the only thing the simulator, replay and campaigns call per
+ping. Its :meth:`Avoider.step` never raises on bad sensor data: every fault is handled as
+documented in ``docs/robustness.md`` and reported in :attr:`Decision.health`.
+
+Safe fallback, in one sentence: when a ping cannot be used the map is still carried
+forward with the (widened) motion model and the decision is made on it, so an obstacle
+already seen is still avoided; stale certainty ages toward the prior, never toward "free".
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, field, fields
+from types import MappingProxyType
+from typing import Literal
+
+import numpy as np
+import numpy.typing as npt
+
+from fewbeam._health import Health, HealthFlag
+from fewbeam.decision import DecisionConfig, DecisionMaker, DecisionResult
+from fewbeam.errors import ConfigError, FewbeamError
+from fewbeam.map import PolarMap
+from fewbeam.measurement import BackgroundEstimator, MeasurementModel, log_likelihood_ratio
+from fewbeam.motion import (
+    MotionConfig,
+    MotionDistribution,
+    Propagator,
+    motion_distribution_from_nav,
+)
+from fewbeam.navigation import NavState
+from fewbeam.sonar import Ping, SonarGeometry
+
+__all__ = ["Avoider", "AvoiderConfig", "Decision", "Health", "HealthFlag", "Waypoint"]
+
+FloatArray = npt.NDArray[np.float64]
+#: Samples with a log-likelihood ratio above this (nats) are not learnt as background.
+_EXCLUDE_LLR = 5.0
+Representation = Literal["2x2d", "3d"]
+BackgroundSource = Literal["estimated", "model"]
+
+
+@dataclass(frozen=True)
+class Waypoint:
+    """Direction from the vehicle to its waypoint in the world frame.
+
+    Parameters
+    ----------
+    heading_rad
+        Heading of the line to the waypoint, clockwise from north.
+    pitch_rad
+        Elevation of the line to the waypoint, positive up (0 for a waypoint at the
+        vehicle's depth).
+    """
+
+    heading_rad: float
+    pitch_rad: float = 0.0
+
+
+def _positive(name: str, value: object, *, allow_zero: bool = False) -> None:
+    ok = isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value)
+    if not ok or value < 0 or (value == 0 and not allow_zero):  # type: ignore[operator]
+        bound = ">= 0" if allow_zero else "> 0"
+        raise ConfigError(f"must be a finite number {bound}, got {value!r}", key=name)
+
+
+@dataclass(frozen=True)
+class AvoiderConfig:
+    """Settings of the onboard avoider (the paper's parameters live in the parts).
+
+    Parameters
+    ----------
+    representation
+        ``"2x2d"`` (horizontal + vertical maps, the paper's practical choice) or ``"3d"``.
+    measurement
+        Likelihood family and the sensitivity Δ (``measurement.sensitivity_db``).
+    motion
+        Velocity-distribution defaults, cache and combination rule of the propagation.
+    decision
+        Actions, horizon, trajectories, vehicle radius, c_d, c, C1, risk tolerance.
+    prior, p_min, p_max
+        Occupancy prior of a cell never observed, and the clamps of every cell.
+    background
+        ``"estimated"`` (from the data; works on a sonar nobody calibrated) or ``"model"``
+        (``step`` is given ``background_db`` from the sonar model).
+    background_time_constant_s, background_min_pings
+        Forgetting time and warm-up of the background estimator.
+    nav_max_age_s
+        Navigation older than this is stale: wide motion distributions are used.
+    max_speed_mps, max_rate_rps
+        Plausibility limits of navigation; beyond them it is ignored.
+    nominal_speed_mps
+        Speed assumed for the decision when navigation gives none.
+    gap_reset_s
+        A gap between pings longer than this resets the map to the prior.
+    aging_time_constant_s
+        During a gap of more than ``gap_pings`` ping intervals, the map's log-odds relax
+        toward the prior with this time constant.
+    gap_pings
+        Intervals between pings beyond which a gap is flagged and the map ages.
+    dead_beam_pings
+        A beam that is all missing or constant for this many consecutive pings is dead.
+    boat_noise_rejection
+        Leave out a beam-ping whose median level over range is raised by more than
+        ``noise_rejection_db`` above the background (broadband noise, not an echo).
+    noise_rejection_db
+        Threshold of the boat-noise test (dB).
+    blind_after_s
+        No usable ping for this long sets the ``BLIND`` health flag.
+
+    Raises
+    ------
+    ConfigError
+        A value out of range; the error's ``key`` names it.
+    """
+
+    representation: Representation = "2x2d"
+    measurement: MeasurementModel = field(default_factory=MeasurementModel)
+    motion: MotionConfig = field(default_factory=MotionConfig)
+    decision: DecisionConfig = field(default_factory=DecisionConfig)
+    prior: float = 1e-6
+    p_min: float = 1e-7
+    p_max: float = 0.999
+    background: BackgroundSource = "estimated"
+    background_time_constant_s: float = 5.0
+    background_min_pings: int = 20
+    nav_max_age_s: float = 0.5
+    max_speed_mps: float = 4.0
+    max_rate_rps: float = 1.0
+    nominal_speed_mps: float = 1.5
+    gap_reset_s: float = 2.0
+    aging_time_constant_s: float = 5.0
+    gap_pings: float = 3.0
+    dead_beam_pings: int = 20
+    boat_noise_rejection: bool = False
+    noise_rejection_db: float = 3.0
+    blind_after_s: float = 1.0
+
+    def __post_init__(self) -> None:
+        if self.representation not in ("2x2d", "3d"):
+            raise ConfigError(
+                f"must be '2x2d' or '3d', got {self.representation!r}", key="representation"
+            )
+        if self.background not in ("estimated", "model"):
+            raise ConfigError(
+                f"must be 'estimated' or 'model', got {self.background!r}", key="background"
+            )
+        for name, cls in (
+            ("measurement", MeasurementModel),
+            ("motion", MotionConfig),
+            ("decision", DecisionConfig),
+        ):
+            if not isinstance(getattr(self, name), cls):
+                raise ConfigError(f"must be a {cls.__name__}", key=name)
+        for name in ("prior", "p_min", "p_max"):
+            v = getattr(self, name)
+            if not isinstance(v, int | float) or not 0.0 < v < 1.0:
+                raise ConfigError(f"must be a probability in (0, 1), got {v!r}", key=name)
+        if not self.p_min <= self.prior <= self.p_max:
+            raise ConfigError(
+                f"must lie in [p_min, p_max] = [{self.p_min}, {self.p_max}], got {self.prior}",
+                key="prior",
+            )
+        for name in (
+            "background_time_constant_s",
+            "nav_max_age_s",
+            "max_speed_mps",
+            "max_rate_rps",
+            "gap_reset_s",
+            "aging_time_constant_s",
+            "gap_pings",
+            "noise_rejection_db",
+            "blind_after_s",
+        ):
+            _positive(name, getattr(self, name))
+        _positive("nominal_speed_mps", self.nominal_speed_mps, allow_zero=True)
+        for name in ("background_min_pings", "dead_beam_pings"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int) or v < 1:
+                raise ConfigError(f"must be an integer >= 1, got {v!r}", key=name)
+        if not isinstance(self.boat_noise_rejection, bool):
+            raise ConfigError("must be true or false", key="boat_noise_rejection")
+
+    def replace(self, **changes: object) -> AvoiderConfig:
+        """A copy with some fields changed; dotted names reach into the parts.
+
+        >>> cfg = AvoiderConfig().replace(**{"measurement.sensitivity_db": 4.0})
+        >>> cfg.measurement.sensitivity_db
+        4.0
+
+        Raises
+        ------
+        ConfigError
+            An unknown field name.
+        """
+        top: dict[str, object] = {}
+        nested: dict[str, dict[str, object]] = {}
+        own = {f.name for f in fields(self)}
+        for key, value in changes.items():
+            head, _, rest = key.partition(".")
+            if head not in own:
+                raise ConfigError(f"no such avoider setting; settings: {sorted(own)}", key=key)
+            if rest:
+                nested.setdefault(head, {})[rest] = value
+            else:
+                top[head] = value
+        for head, sub in nested.items():
+            part = top.get(head, getattr(self, head))
+            names = {f.name for f in fields(part)}  # type: ignore[arg-type]
+            bad = sorted(set(sub) - names)
+            if bad:
+                raise ConfigError(
+                    f"no such setting; settings: {sorted(names)}", key=f"{head}.{bad[0]}"
+                )
+            values = {f.name: getattr(part, f.name) for f in fields(part) if f.init}  # type: ignore[arg-type]
+            values.update(sub)
+            try:
+                top[head] = type(part)(**values)
+            except FewbeamError as exc:
+                raise ConfigError(str(exc), key=head) from None
+        values = {f.name: getattr(self, f.name) for f in fields(self)}
+        values.update(top)
+        return AvoiderConfig(**values)  # type: ignore[arg-type]
+
+
+@dataclass(frozen=True)
+class Decision:
+    """What the avoider decided at one ping.
+
+    Parameters
+    ----------
+    t_s
+        Time of the ping the decision answers (s).
+    action
+        The command: the avoidance action when ``takeover``, else ``"straight"`` (the helm's
+        own command passes through).
+    takeover
+        Whether the avoider takes control from the helm.
+    best_action
+        The action of least posterior expected loss, whether or not it took over.
+    collision_probability, expected_loss
+        Per action name.
+    health
+        What was wrong with the inputs and how it was handled.
+    """
+
+    t_s: float
+    action: str
+    takeover: bool
+    best_action: str
+    collision_probability: Mapping[str, float]
+    expected_loss: Mapping[str, float]
+    health: Health
+
+
+class Avoider:
+    """The per-ping pipeline: propagate the map, update it with the ping, choose an action.
+
+    Parameters
+    ----------
+    geometry
+        The sonar layout.
+    config
+        Settings; defaults if omitted.
+
+    Raises
+    ------
+    ConfigError
+        A configuration that makes no sense for this sonar (for example a horizon beyond
+        the map): rejected here, at construction, never at sea.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from fewbeam import NavState, Ping, SonarGeometry
+    >>> g = SonarGeometry.paper_9beam()
+    >>> av = Avoider(g)
+    >>> rng = np.random.default_rng(0)
+    >>> for n in range(30):
+    ...     level = 60 + 10 * np.log10(rng.standard_exponential((g.n_beams, g.n_bins)))
+    ...     d = av.step(Ping(0.1 * n, level), NavState(t_s=0.1 * n, speed_mps=1.5))
+    >>> d.action, d.takeover
+    ('straight', False)
+    """
+
+    def __init__(self, geometry: SonarGeometry, config: AvoiderConfig | None = None) -> None:
+        cfg = AvoiderConfig() if config is None else config
+        if not isinstance(cfg, AvoiderConfig):
+            raise ConfigError(f"config must be an AvoiderConfig, got {type(cfg).__name__}")
+        if not isinstance(geometry, SonarGeometry):
+            raise ConfigError(f"geometry must be a SonarGeometry, got {type(geometry).__name__}")
+        self._geometry = geometry
+        self._config = cfg
+        self._map = PolarMap(
+            geometry, cfg.representation, prior=cfg.prior, p_min=cfg.p_min, p_max=cfg.p_max
+        )
+        self._propagators = tuple(Propagator(g.grid, cfg.motion) for g in self._map.grids)
+        self._decider = DecisionMaker(
+            tuple(g.grid for g in self._map.grids),
+            cfg.decision,
+            np.random.default_rng(cfg.decision.trajectory_seed),
+        )
+        self._background = BackgroundEstimator(
+            geometry.n_beams,
+            geometry.n_bins,
+            cfg.background_time_constant_s,
+            min_pings=cfg.background_min_pings,
+            min_level_db=cfg.measurement.min_level_db,
+            max_level_db=cfg.measurement.max_level_db,
+        )
+        self.reset()
+
+    # --------------------------------------------------------------- access
+    @property
+    def geometry(self) -> SonarGeometry:
+        """The sonar layout."""
+        return self._geometry
+
+    @property
+    def config(self) -> AvoiderConfig:
+        """The settings."""
+        return self._config
+
+    @property
+    def map(self) -> PolarMap:
+        """The polar map (read it; do not modify it between steps)."""
+        return self._map
+
+    @property
+    def background_db(self) -> FloatArray:
+        """The current background estimate (H0), shape ``(n_beams, n_bins)``."""
+        return self._background.background_db
+
+    def occupancy(self) -> Mapping[str, FloatArray]:
+        """Occupancy probabilities by grid: ``{"3d": ...}`` or ``{"horizontal", "vertical"}``."""
+        return MappingProxyType({g.grid.kind: g.probability() for g in self._map.grids})
+
+    def trajectories(self, speed_mps: float) -> Mapping[str, FloatArray]:
+        """The sampled body-frame trajectories per action at a speed (for plots)."""
+        return self._decider.trajectories(speed_mps)
+
+    def reset(self) -> None:
+        """Forget the map, the background and all history."""
+        self._map.reset()
+        self._background.reset()
+        self._decider.reset()
+        self._last_t: float | None = None
+        self._last_good_ping_t: float | None = None
+        self._last_speed: tuple[float, float] | None = None
+        self._dead_count = np.zeros(self._geometry.n_beams, dtype=np.int64)
+        self._prev_levels: FloatArray | None = None
+
+    # ----------------------------------------------------------------- step
+    def step(
+        self,
+        ping: Ping | object,
+        nav: NavState | None = None,
+        waypoint: Waypoint | None = None,
+        *,
+        background_db: npt.ArrayLike | None = None,
+    ) -> Decision:
+        """Process one ping and decide.
+
+        Parameters
+        ----------
+        ping
+            The ping. Anything that is not a well-formed :class:`~fewbeam.Ping` of this
+            sonar's shape is reported (``PING_MALFORMED``) and not used.
+        nav
+            Navigation at (or just before) the ping; ``None`` if there is none.
+        waypoint
+            Direction to the mission's current waypoint, for the path-planning cost.
+        background_db
+            The sonar model's expected background (H0) per beam and bin, when the
+            configuration's ``background`` is ``"model"``.
+
+        Returns
+        -------
+        Decision
+            Never raises for bad sensor data: faults are in ``health``.
+        """
+        return _Step(self, ping, nav, waypoint, background_db).run()
+
+
+class _Step:
+    """One call of :meth:`Avoider.step`, with its health bookkeeping."""
+
+    def __init__(
+        self,
+        avoider: Avoider,
+        ping: object,
+        nav: NavState | None,
+        waypoint: Waypoint | None,
+        background_db: npt.ArrayLike | None,
+    ) -> None:
+        self.av = avoider
+        self.cfg = avoider.config
+        self.ping = ping
+        self.nav = nav
+        self.waypoint = waypoint
+        self.model_background = background_db
+        self.flags = HealthFlag.OK
+        self.messages: list[str] = []
+        self.counts = {"missing": 0, "invalid": 0, "saturated": 0}
+        self.dead: tuple[str, ...] = ()
+        self.noisy: tuple[str, ...] = ()
+        self.speed = avoider.config.nominal_speed_mps
+
+    def flag(self, f: HealthFlag, message: str) -> None:
+        self.flags |= f
+        self.messages.append(message)
+
+    # ------------------------------------------------------------------ run
+    def run(self) -> Decision:
+        av = self.av
+        levels, t = self._check_ping()
+        if t is None or (av._last_t is not None and t <= av._last_t):
+            if t is not None and t == av._last_t:
+                self.flag(HealthFlag.PING_DUPLICATE, f"ping at t={t:g} s repeats the last one")
+            elif t is not None:
+                self.flag(
+                    HealthFlag.TIME_BACKWARDS,
+                    f"ping at t={t:g} s is older than the last one at t={av._last_t:g} s: ignored",
+                )
+            # Nothing can be done with this ping: decide again on the map as it stands.
+            t_now = av._last_t if av._last_t is not None else 0.0
+            self._motion(t_now)
+            return self._decide(t_now)
+        tau = 0.0 if av._last_t is None else t - av._last_t
+        av._last_t = t
+        dist = self._motion(t)
+        self._propagate(dist, tau)
+        if levels is not None:
+            screened = self._screen_levels(levels)
+            if np.isfinite(screened).any():
+                self._update(screened, t)
+                av._last_good_ping_t = t
+        return self._decide(t)
+
+    # --------------------------------------------------------------- checks
+    def _check_ping(self) -> tuple[FloatArray | None, float | None]:
+        g = self.av.geometry
+        ping = self.ping
+        if not isinstance(ping, Ping):
+            self.flag(
+                HealthFlag.PING_MALFORMED, f"ping is a {type(ping).__name__}, not a fewbeam Ping"
+            )
+            return None, None
+        if ping.level_db.shape != (g.n_beams, g.n_bins):
+            self.flag(
+                HealthFlag.PING_MALFORMED,
+                f"ping shape {ping.level_db.shape} is not (n_beams, n_bins) = "
+                f"{(g.n_beams, g.n_bins)}",
+            )
+            return None, ping.t_s
+        return ping.level_db, ping.t_s
+
+    def _screen_levels(self, levels: FloatArray) -> FloatArray:
+        """Mark missing, invalid, dead and noisy samples as NaN; count them."""
+        cfg, av, g = self.cfg, self.av, self.av.geometry
+        lv = levels.copy()
+        missing = np.isnan(lv)
+        with np.errstate(invalid="ignore"):
+            invalid = ~missing & ~(
+                (lv >= cfg.measurement.min_level_db) & (lv <= cfg.measurement.max_level_db)
+            )
+        if missing.any():
+            self.counts["missing"] = int(missing.sum())
+            self.flag(HealthFlag.LEVELS_MISSING, f"{self.counts['missing']} samples missing")
+        if invalid.any():
+            self.counts["invalid"] = int(invalid.sum())
+            self.flag(
+                HealthFlag.LEVELS_INVALID,
+                f"{self.counts['invalid']} samples infinite or outside "
+                f"[{cfg.measurement.min_level_db:g}, {cfg.measurement.max_level_db:g}] dB",
+            )
+            lv[invalid] = np.nan
+        sat = cfg.measurement.saturation_db
+        if sat is not None:
+            n_sat = int(np.count_nonzero(lv >= sat))
+            if n_sat:
+                self.counts["saturated"] = n_sat
+                self.flag(HealthFlag.SATURATED, f"{n_sat} samples at or above saturation")
+        # Dead or stuck beams: all missing, or constant over range, or identical to last ping.
+        finite = np.isfinite(lv)
+        with np.errstate(invalid="ignore"):
+            constant = np.nanmax(np.where(finite, lv, -np.inf), axis=1) - np.nanmin(
+                np.where(finite, lv, np.inf), axis=1
+            )
+        dead_now = ~finite.any(axis=1) | (constant <= 1e-9)
+        if av._prev_levels is not None:
+            same = np.all(
+                (lv == av._prev_levels) | (np.isnan(lv) & np.isnan(av._prev_levels)), axis=1
+            )
+            dead_now |= same
+        av._prev_levels = lv.copy()
+        av._dead_count = np.where(dead_now, av._dead_count + 1, 0)
+        dead = av._dead_count >= cfg.dead_beam_pings
+        if dead.any():
+            self.dead = tuple(n for n, d in zip(g.beam_names, dead, strict=True) if d)
+            self.flag(HealthFlag.BEAM_DEAD, f"dead or stuck beams not used: {', '.join(self.dead)}")
+            lv[dead] = np.nan
+        if cfg.boat_noise_rejection and av._background.ready:
+            raised = (
+                np.nanmedian(
+                    np.where(np.isfinite(lv), lv - av._background.background_db, np.nan), axis=1
+                )
+                if np.isfinite(lv).any()
+                else np.full(g.n_beams, np.nan)
+            )
+            # Under H0 the median of a faded level sits 1.59 dB below the mean (10 log10 ln 2).
+            noisy = np.nan_to_num(raised, nan=-np.inf) + 1.59 > cfg.noise_rejection_db
+            if noisy.any():
+                self.noisy = tuple(n for n, d in zip(g.beam_names, noisy, strict=True) if d)
+                self.flag(
+                    HealthFlag.BEAM_NOISE,
+                    f"beams dominated by broadband noise not read as obstacles: "
+                    f"{', '.join(self.noisy)}",
+                )
+                lv[noisy] = np.nan
+        return lv
+
+    def _motion(self, t: float) -> MotionDistribution:
+        """The velocity distribution for this interval; sets the speed for the decision."""
+        cfg, nav = self.cfg, self.nav
+        usable: NavState | None = None
+        if nav is None:
+            self.flag(HealthFlag.NAV_MISSING, "no navigation: wide motion distributions")
+        elif not isinstance(nav, NavState):
+            self.flag(HealthFlag.NAV_MISSING, f"navigation is a {type(nav).__name__}: ignored")
+        elif t - nav.t_s > cfg.nav_max_age_s:
+            self.flag(
+                HealthFlag.NAV_STALE,
+                f"navigation {t - nav.t_s:.3g} s old (limit {cfg.nav_max_age_s:g} s): wide "
+                "motion distributions",
+            )
+        elif not self._plausible(nav):
+            self.flag(HealthFlag.NAV_IMPLAUSIBLE, "implausible navigation: wide distributions")
+        else:
+            usable = nav
+        dist = motion_distribution_from_nav(usable, cfg.motion)
+        av = self.av
+        if usable is not None and usable.speed_mps is not None:
+            speed = float(usable.speed_mps)
+            av._last_speed = (t, speed)
+        elif av._last_speed is not None and t - av._last_speed[0] < 5.0:
+            speed = av._last_speed[1]
+        else:
+            speed = cfg.nominal_speed_mps
+        self.speed = min(max(speed, 0.0), cfg.decision.max_speed_mps)
+        return dist
+
+    def _plausible(self, nav: NavState) -> bool:
+        cfg = self.cfg
+        if nav.speed_mps is not None and not -0.5 <= nav.speed_mps <= cfg.max_speed_mps:
+            return False
+        for rate in (nav.yaw_rate_rps, nav.pitch_rate_rps):
+            if rate is not None and abs(rate) > cfg.max_rate_rps:
+                return False
+        return not any(
+            v is not None and abs(v) > cfg.max_speed_mps for v in (nav.sway_mps, nav.heave_mps)
+        )
+
+    # ----------------------------------------------------------------- work
+    def _propagate(self, dist: MotionDistribution, tau: float) -> None:
+        av, cfg = self.av, self.cfg
+        if tau <= 0.0:
+            return
+        if tau > cfg.gap_reset_s:
+            self.flag(
+                HealthFlag.TIME_GAP,
+                f"{tau:.3g} s since the last ping (> {cfg.gap_reset_s:g} s): "
+                "map reset to the prior",
+            )
+            av._map.reset()
+            return
+        for grid, prop in zip(av._map.grids, av._propagators, strict=True):
+            grid.set_probability(prop.propagate(grid.probability(), dist, tau, cfg.prior))
+        interval = av.geometry.ping_interval_s
+        if tau > cfg.gap_pings * interval:
+            factor = math.exp(-(tau - interval) / cfg.aging_time_constant_s)
+            self.flag(
+                HealthFlag.TIME_GAP,
+                f"{tau:.3g} s since the last ping: map aged toward the prior (x{factor:.3g})",
+            )
+            for grid in av._map.grids:
+                lo = grid.prior_log_odds
+                grid.set_log_odds(lo + (grid.log_odds - lo) * factor)
+
+    def _background_for(self, levels: FloatArray) -> FloatArray | None:
+        av, cfg, g = self.av, self.cfg, self.av.geometry
+        if cfg.background == "model" and self.model_background is not None:
+            try:
+                bg = np.asarray(self.model_background, dtype=np.float64)
+            except (TypeError, ValueError):
+                bg = np.empty(0)
+            if bg.shape == (g.n_beams, g.n_bins) and not np.isinf(bg).any():
+                return bg
+            self.flag(
+                HealthFlag.BACKGROUND_INVALID,
+                "the supplied background is malformed: the estimate is used instead",
+            )
+        elif cfg.background == "model":
+            self.flag(HealthFlag.BACKGROUND_INVALID, "no background supplied: the estimate is used")
+        if not av._background.ready:
+            return None
+        return av._background.background_db
+
+    def _update(self, levels: FloatArray, t: float) -> None:
+        av, cfg = self.av, self.cfg
+        bg = self._background_for(levels)
+        if bg is None:
+            self.flag(
+                HealthFlag.BACKGROUND_WARMUP,
+                f"background estimate warming up ({cfg.background_min_pings} pings): "
+                "ping not used for the map",
+            )
+            exclude = None
+        else:
+            result = log_likelihood_ratio(levels, bg, cfg.measurement)
+            av._map.add_beam_log_likelihood_ratio(result.llr, result.valid)
+            # Do not learn as background what the ping itself says is an obstacle. Only
+            # strong evidence is left out (an H0 sample passes 5 nats with probability
+            # about 2.5e-4 at 7 dB), so the estimate is not biased low.
+            exclude = result.llr > _EXCLUDE_LLR
+        av._background.update(levels, t, exclude=exclude)
+
+    def _decide(self, t: float) -> Decision:
+        av, cfg = self.av, self.cfg
+        if av._last_good_ping_t is None or t - av._last_good_ping_t > cfg.blind_after_s:
+            self.flag(HealthFlag.BLIND, "no usable ping recently: deciding on the aged map")
+        result: DecisionResult = av._decider.choose(
+            tuple(grid.probability() for grid in av._map.grids),
+            self.speed,
+            self._relative_waypoint(),
+        )
+        decision = Decision(
+            t_s=t,
+            action=result.action,
+            takeover=result.takeover,
+            best_action=result.best_action,
+            collision_probability=result.collision_probability,
+            expected_loss=result.expected_loss,
+            health=Health(
+                self.flags,
+                tuple(self.messages),
+                self.counts["missing"],
+                self.counts["invalid"],
+                self.counts["saturated"],
+                self.dead,
+                self.noisy,
+            ),
+        )
+        return decision
+
+    def _relative_waypoint(self) -> tuple[float, float] | None:
+        wp, nav = self.waypoint, self.nav
+        if wp is None:
+            return None
+        if (
+            not isinstance(wp, Waypoint)
+            or not isinstance(nav, NavState)
+            or nav.heading_rad is None
+            or not (math.isfinite(wp.heading_rad) and math.isfinite(wp.pitch_rad))
+        ):
+            self.flag(
+                HealthFlag.WAYPOINT_UNUSABLE,
+                "waypoint ignored (needs a Waypoint and a navigation heading)",
+            )
+            return None
+        dyaw = (wp.heading_rad - nav.heading_rad + math.pi) % (2 * math.pi) - math.pi
+        dpitch = wp.pitch_rad - (nav.pitch_rad or 0.0)
+        return dyaw, max(-math.pi / 2, min(math.pi / 2, dpitch))
