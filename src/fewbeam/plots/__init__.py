@@ -1,1 +1,25 @@
-"""plots (under construction in this session)."""
+"""Figures (matplotlib, imported lazily inside each function; needs the ``tools`` extra).
+
+Results are objects and plots are separate functions that take them: a
+:class:`fewbeam.io.RunLog` for runs and replays, the simulator's level components, campaign
+results. Every function returns a matplotlib Figure; :func:`save_figure` writes one as PNG
+atomically.
+"""
+
+from fewbeam.plots._run import (
+    ACTION_STYLE,
+    plot_map_slices,
+    plot_path,
+    plot_risk,
+    run_figures,
+    save_figure,
+)
+
+__all__ = [
+    "ACTION_STYLE",
+    "plot_map_slices",
+    "plot_path",
+    "plot_risk",
+    "run_figures",
+    "save_figure",
+]
