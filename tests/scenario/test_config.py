@@ -445,3 +445,18 @@ def test_scenario_model_rejects_direct_misuse() -> None:
     with pytest.raises(pydantic.ValidationError):
         sc.scenario.seed = 3  # type: ignore[misc]
     assert isinstance(build_acoustics(sc), SonarAcoustics)
+
+
+def test_every_key_is_documented() -> None:
+    import fewbeam.scenario._config as config
+
+    doc = (Path(__file__).parents[2] / "docs" / "scenario-format.md").read_text(encoding="utf-8")
+    models = [
+        m
+        for m in vars(config).values()
+        if isinstance(m, type) and issubclass(m, config._Table) and m is not config._Table
+    ]
+    missing = sorted(
+        f"{m.__name__}.{key}" for m in models for key in m.model_fields if f"`{key}`" not in doc
+    )
+    assert not missing
