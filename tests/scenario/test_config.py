@@ -457,6 +457,9 @@ def test_every_key_is_documented() -> None:
         if isinstance(m, type) and issubclass(m, config._Table) and m is not config._Table
     ]
     missing = sorted(
-        f"{m.__name__}.{key}" for m in models for key in m.model_fields if f"`{key}`" not in doc
+        f"{m.__name__}.{key}"
+        for m in models
+        for key in m.model_fields
+        if not any(form in doc for form in (f"`{key}`", f"[{key}]", f".{key}]"))
     )
     assert not missing
