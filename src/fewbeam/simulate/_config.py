@@ -38,8 +38,8 @@ class SonarAcoustics:
     The paper gives beam widths and bins, not frequency, source level or pulse length;
     the defaults are a low-cost 200 kHz obstacle-avoidance sonar consistent with those
     widths (see ``docs/simulator.md``): at 200 kHz (λ ≈ 7.4 mm) the 10° centre beam (5 dB
-    two-way contour) is a piston of ka ≈ 17.3 (radius ≈ 2.0 cm, DI ≈ 24.7 dB) and the 20°
-    outer beams ka ≈ 8.7 (radius ≈ 1.0 cm, DI ≈ 18.6 dB).
+    two-way contour) is a piston of ka ≈ 17.0 (radius ≈ 2.0 cm, DI ≈ 24.6 dB) and the 20°
+    outer beams ka ≈ 8.5 (radius ≈ 1.0 cm, DI ≈ 18.6 dB).
 
     Parameters
     ----------
