@@ -221,18 +221,17 @@ class DecisionMaker:
         act_of_row = np.repeat(np.array(self._actions), n_per)
         rho = cfg.tube_radius_m
         if len(self._grids) == 1:
-            matrix = swept_cell_operator(self._grids[0], paths, rho, self._step_m)
+            matrix = swept_cell_operator(self._grids[0], paths, rho)
         else:
             h, v = self._grids
             rows_h = np.isin(act_of_row, _PLANE_ACTIONS["horizontal"])
             rows_v = np.isin(act_of_row, ("up", "down"))
-            a_h = swept_cell_operator(h, paths, rho, self._step_m, rows=rows_h)
-            a_v = swept_cell_operator(v, paths, rho, self._step_m, rows=rows_v)
+            a_h = swept_cell_operator(h, paths, rho, rows=rows_h)
+            a_v = swept_cell_operator(v, paths, rho, rows=rows_v)
             a_v0 = swept_cell_operator(
                 v,
                 paths,
                 rho,
-                self._step_m,
                 rows=act_of_row == "straight",
                 excluded_cells=self._excluded,
             )

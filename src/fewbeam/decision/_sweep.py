@@ -2,16 +2,28 @@
 
 The region swept by a trajectory is the set of points within ``rho`` (the vehicle's radius
 plus a margin) of its path: a tube with spherical end caps (the Minkowski sum of the path
-with a ball). A cell is swept if it intersects that region. The region is represented by
-test points -- filled cross-section disks (concentric rings) perpendicular to the path at
-every path sample, and filled balls at the start and end -- spaced no farther apart than
-``step_m`` in every direction, located with :meth:`PolarGrid.locate`; the union of their
-cells is the swept set. With ``step_m`` below half the bin length no cell crossed by the
-tube is missed except slivers thinner than ``step_m``.
+with a ball). A cell is swept if it comes within ``rho`` of the path.
+
+The test is exact per path sample. For a ball of radius ``rho`` centred at a point ``p``
+(range ``R``, direction ``d``) and a cell (ranges ``[r0, r1]``, angular sector ``Ω``), let
+``γ`` be the angle from ``d`` to the nearest direction of ``Ω``. Every point ``r u`` of the
+cell (``u ∈ Ω``) is at least as far from ``p`` as ``r u*`` with ``u*`` that nearest
+direction, since ``|p - r u|² = R² + r² - 2 R r cos∠(d, u)``. So the cell meets the ball iff
+``[r0, r1]`` meets the interval of ``r >= 0`` with ``|p - r u*| <= rho``::
+
+    R cos γ - sqrt(rho² - R² sin² γ)  <=  r  <=  R cos γ + sqrt(rho² - R² sin² γ)
+
+(empty if ``R sin γ > rho``). ``γ`` is exact for the az-el rectangles of the grid: along the
+meridian when ``d``'s azimuth lies in the sector, otherwise the distance to the nearer
+boundary meridian arc (the perpendicular foot, or an arc end). The path is sampled at a
+spacing ``s`` (subdivided to at most ``rho / 2`` if coarser) and the balls get radius
+``sqrt(rho² + (s/2)²)``, so that their union contains the tube of radius ``rho`` (and lies
+within ``s² / (8 rho)`` of it): no cell the tube touches is missed.
 
 On a 2-D grid of the 2 x 2-D approximation the path is projected orthogonally onto the
 grid's plane (the horizontal map is a map of the x-y plane, the vertical map of the x-z
-plane), so the tube becomes a band of half-width ``rho`` in that plane.
+plane), so the tube becomes a band of half-width ``rho`` in that plane and ``γ`` is the
+plane angle to the sector.
 """
 
 from __future__ import annotations
@@ -27,54 +39,55 @@ from fewbeam.map import PolarGrid
 __all__ = ["locate_body_points", "swept_cell_operator"]
 
 
-def _disk_offsets(rho_m: float, step_m: float) -> npt.NDArray[np.float64]:
-    """Points filling a disk of radius rho, in its own plane, shape ``(n, 2)``."""
-    n_rings = max(1, math.ceil(rho_m / step_m))
-    out = [np.zeros((1, 2))]
-    for k in range(1, n_rings + 1):
-        radius = rho_m * k / n_rings
-        n = max(6, math.ceil(2.0 * math.pi * radius / step_m))
-        ang = 2.0 * math.pi * (np.arange(n) + 0.5 * (k % 2)) / n
-        out.append(radius * np.stack((np.cos(ang), np.sin(ang)), axis=-1))
-    return np.concatenate(out)
-
-
-def _ball_offsets(rho_m: float, step_m: float) -> npt.NDArray[np.float64]:
-    """Points filling a ball of radius rho (Fibonacci spheres on nested shells), ``(n, 3)``."""
-    n_shells = max(1, math.ceil(rho_m / step_m))
-    out = [np.zeros((1, 3))]
-    golden = math.pi * (3.0 - math.sqrt(5.0))
-    for k in range(1, n_shells + 1):
-        radius = rho_m * k / n_shells
-        n = max(12, math.ceil(4.0 * math.pi * radius**2 / step_m**2 * 1.2))
-        i = np.arange(n) + 0.5
-        zc = 1.0 - 2.0 * i / n
-        rc = np.sqrt(1.0 - zc**2)
-        phi = golden * i
-        out.append(radius * np.stack((rc * np.cos(phi), rc * np.sin(phi), zc), axis=-1))
-    return np.concatenate(out)
-
-
-def _tube_points(
-    path_m: npt.NDArray[np.float64], rho_m: float, step_m: float
+def _angle_to_interval(
+    a: npt.NDArray[np.float64], lo: npt.NDArray[np.float64], hi: npt.NDArray[np.float64]
 ) -> npt.NDArray[np.float64]:
-    """Test points filling the tube around each path, shape ``(n_paths, n_points, 3)``."""
-    tangent = np.gradient(path_m, axis=1) if path_m.shape[1] > 1 else np.zeros_like(path_m)
-    norm = np.linalg.norm(tangent, axis=-1, keepdims=True)
-    fwd = np.array([1.0, 0.0, 0.0])
-    tangent = np.where(norm > 1e-12, tangent / np.maximum(norm, 1e-300), fwd)
-    ref = np.where(np.abs(tangent[..., 2:3]) < 0.9, [0.0, 0.0, 1.0], [0.0, 1.0, 0.0])
-    n1 = np.cross(tangent, ref)
-    n1 /= np.linalg.norm(n1, axis=-1, keepdims=True)
-    n2 = np.cross(tangent, n1)
-    disk = _disk_offsets(rho_m, step_m)  # (D, 2)
-    basis = np.stack((n1, n2), axis=-2)  # (n, S, 2, 3)
-    tube = (path_m[:, :, None, :] + disk @ basis).reshape(path_m.shape[0], -1, 3)
-    ball = _ball_offsets(rho_m, step_m)  # (B, 3)
-    caps = np.concatenate(
-        (path_m[:, :1, None, :] + ball, path_m[:, -1:, None, :] + ball), axis=1
-    ).reshape(path_m.shape[0], -1, 3)
-    return np.concatenate((tube, caps), axis=1)
+    """Plane angle from ``a`` to the interval ``[lo, hi]`` (all within (-pi, pi])."""
+    g = np.abs(a - np.clip(a, lo, hi))
+    return np.minimum(g, 2.0 * np.pi - g)
+
+
+def _angle_to_sectors_3d(
+    p: npt.NDArray[np.float64], az: npt.NDArray[np.float64], el: npt.NDArray[np.float64]
+) -> npt.NDArray[np.float64]:
+    """Angle from each point's direction to each az-el sector, shape ``(n, n_az, n_el)``."""
+    x, y, z = p[:, 0], p[:, 1], p[:, 2]
+    rh = np.hypot(x, y)
+    az_d = np.arctan2(y, x)[:, None, None]
+    el_d = np.arctan2(-z, rh)[:, None, None]
+    ce, se = np.cos(el_d), np.sin(el_d)
+    a0, a1 = az[None, :-1, None], az[None, 1:, None]
+    e0, e1 = el[None, None, :-1], el[None, None, 1:]
+    # azimuth inside the sector: along the meridian to the elevation interval
+    inside = (az_d >= a0) & (az_d <= a1)
+    g_in = np.maximum(np.maximum(e0 - el_d, el_d - e1), 0.0)
+    # otherwise: the nearer boundary meridian arc (perpendicular foot or an end)
+    g_out = np.full(np.broadcast_shapes(az_d.shape, a0.shape, e0.shape), np.inf)
+    for ab in (a0, a1):
+        dz = az_d - ab
+        h = ce * np.cos(dz)  # component along the meridian's horizontal direction
+        e_foot = np.arctan2(se, h)
+        on_arc = (h > 0.0) & (e_foot >= e0) & (e_foot <= e1)
+        g_perp = np.arcsin(np.minimum(np.abs(ce * np.sin(dz)), 1.0))
+        g_end = np.minimum(
+            np.arccos(np.clip(h * np.cos(e0) + se * np.sin(e0), -1.0, 1.0)),
+            np.arccos(np.clip(h * np.cos(e1) + se * np.sin(e1), -1.0, 1.0)),
+        )
+        g_out = np.minimum(g_out, np.where(on_arc, g_perp, g_end))
+    return np.where(inside, g_in, g_out)
+
+
+def _densify(path_m: npt.NDArray[np.float64], max_gap_m: float) -> npt.NDArray[np.float64]:
+    """Subdivide every segment of the paths ``(n, S, 3)`` so no gap exceeds ``max_gap_m``."""
+    if path_m.shape[1] < 2:
+        return path_m
+    gap = float(np.linalg.norm(np.diff(path_m, axis=1), axis=-1).max())
+    m = math.ceil(gap / max_gap_m) if gap > max_gap_m else 1
+    if m == 1:
+        return path_m
+    f = (np.arange(m) / m)[None, None, :, None]
+    seg = path_m[:, :-1, None, :] + f * np.diff(path_m, axis=1)[:, :, None, :]
+    return np.concatenate((seg.reshape(path_m.shape[0], -1, 3), path_m[:, -1:, :]), axis=1)
 
 
 def locate_body_points(grid: PolarGrid, points_m: npt.ArrayLike) -> npt.NDArray[np.int64]:
@@ -124,7 +137,6 @@ def swept_cell_operator(
     grid: PolarGrid,
     paths_m: npt.NDArray[np.float64],
     rho_m: float,
-    step_m: float,
     *,
     rows: npt.NDArray[np.bool_] | None = None,
     excluded_cells: npt.NDArray[np.bool_] | None = None,
@@ -136,12 +148,9 @@ def swept_cell_operator(
     grid
         The polar grid.
     paths_m
-        Path samples in the body frame, shape ``(n_paths, n_samples, 3)`` (m), spaced by
-        at most ``step_m``.
+        Path samples in the body frame, shape ``(n_paths, n_samples, 3)`` (m).
     rho_m
-        Half-width of the swept tube: vehicle radius plus margin (m).
-    step_m
-        Spacing of the tube's test points (m).
+        Half-width of the swept tube: vehicle radius plus margin (m), > 0.
     rows
         Paths to include, shape ``(n_paths,)``; the others get empty rows.
     excluded_cells
@@ -150,34 +159,67 @@ def swept_cell_operator(
     Returns
     -------
     scipy.sparse.csr_matrix
-        Entry ``(t, c)`` is 1 when path ``t`` sweeps cell ``c`` (each cell once per path).
+        Entry ``(t, c)`` is 1 when path ``t`` comes within ``rho_m`` of cell ``c`` (each
+        cell once per path).
 
     Examples
     --------
     >>> from fewbeam.sonar import SonarGeometry
     >>> g = PolarGrid.from_geometry(SonarGeometry.paper_9beam())
     >>> path = np.zeros((1, 51, 3)); path[0, :, 0] = np.linspace(0.0, 5.0, 51)
-    >>> A = swept_cell_operator(g, path, 0.3, 0.1)
+    >>> A = swept_cell_operator(g, path, 0.3)
     >>> sorted({int(c) // g.n_r for c in A.indices if c % g.n_r >= 5})  # beyond 1.1 m
     [6, 7, 8, 11, 12, 13, 16, 17, 18]
     """
     n_paths = paths_m.shape[0]
     use = np.ones(n_paths, dtype=bool) if rows is None else np.asarray(rows, dtype=bool)
-    keys: list[npt.NDArray[np.int64]] = []
-    chunk = max(1, 200_000 // max(1, paths_m.shape[1] * 40))
-    for start in range(0, n_paths, chunk):
-        idx = np.arange(start, min(start + chunk, n_paths))
-        idx = idx[use[idx]]
-        if idx.size == 0:
-            continue
-        pts = _tube_points(paths_m[idx], rho_m, step_m)
-        cells = locate_body_points(grid, pts)  # (n, P)
-        row = np.broadcast_to(idx[:, None], cells.shape)
-        ok = cells >= 0
-        if excluded_cells is not None:
-            ok &= ~excluded_cells[np.maximum(cells, 0)]
-        keys.append(np.unique(row[ok] * np.int64(grid.n_cells) + cells[ok]))
-    flat = np.concatenate(keys) if keys else np.zeros(0, dtype=np.int64)
+    idx = np.flatnonzero(use)
+    if idx.size == 0 or paths_m.shape[1] == 0:
+        return sp.csr_matrix((n_paths, grid.n_cells))
+    paths = _densify(np.asarray(paths_m[idx], dtype=np.float64), 0.5 * rho_m)
+    gap = (
+        float(np.linalg.norm(np.diff(paths, axis=1), axis=-1).max()) if paths.shape[1] > 1 else 0.0
+    )
+    rho = math.sqrt(rho_m**2 + (0.5 * gap) ** 2)
+    pts = paths.reshape(-1, 3)
+    owner = np.repeat(idx, paths.shape[1])
+    x, y, z = pts[:, 0], pts[:, 1], pts[:, 2]
+    az, el = grid.azimuth_edges_rad, grid.elevation_edges_rad
+    if grid.kind == "horizontal":
+        big_r = np.hypot(x, y)
+        gamma = _angle_to_interval(np.arctan2(y, x)[:, None], az[None, :-1], az[None, 1:])
+        gamma = gamma[:, :, None]  # (n, n_az, 1)
+    elif grid.kind == "vertical":
+        big_r = np.hypot(x, z)
+        gamma = _angle_to_interval(np.arctan2(-z, x)[:, None], el[None, :-1], el[None, 1:])
+        gamma = gamma[:, None, :]  # (n, 1, n_el)
+    else:
+        big_r = np.sqrt(x * x + y * y + z * z)
+        gamma = _angle_to_sectors_3d(pts, az, el)
+    gamma = gamma.reshape(pts.shape[0], -1)  # (n, n_sectors), sector = j * n_el + k
+    rr = big_r[:, None]
+    disc = rho * rho - (rr * np.sin(gamma)) ** 2
+    hit = disc >= 0.0
+    p_i, s_i = np.nonzero(hit)
+    centre = rr[p_i, 0] * np.cos(gamma[p_i, s_i])
+    half = np.sqrt(disc[p_i, s_i])
+    lo, hi = np.maximum(centre - half, 0.0), centre + half
+    edges = grid.range_edges_m
+    # bins (r_i, r_{i+1}] meeting [lo, hi]
+    i_lo = np.searchsorted(edges, lo, side="right") - 1
+    i_hi = np.searchsorted(edges, hi, side="left") - 1
+    i_lo = np.clip(i_lo, 0, grid.n_r)
+    i_hi = np.minimum(i_hi, grid.n_r - 1)
+    keep = (hi >= 0.0) & (i_hi >= i_lo)
+    p_i, s_i, i_lo, i_hi = p_i[keep], s_i[keep], i_lo[keep], i_hi[keep]
+    count = i_hi - i_lo + 1
+    start = np.repeat(i_lo - np.cumsum(count) + count, count)
+    bins = np.arange(int(count.sum())) + start
+    cells = np.repeat(s_i.astype(np.int64) * grid.n_r, count) + bins
+    path_of = np.repeat(owner[p_i], count)
+    if excluded_cells is not None:
+        ok = ~np.asarray(excluded_cells, dtype=bool)[cells]
+        cells, path_of = cells[ok], path_of[ok]
+    flat = np.unique(path_of * np.int64(grid.n_cells) + cells)
     r, c = np.divmod(flat, np.int64(grid.n_cells))
-    data = np.ones(flat.size)
-    return sp.csr_matrix((data, (r, c)), shape=(n_paths, grid.n_cells))
+    return sp.csr_matrix((np.ones(flat.size), (r, c)), shape=(n_paths, grid.n_cells))

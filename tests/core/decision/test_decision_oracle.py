@@ -45,7 +45,7 @@ def _oracle(
             for g, p in zip(dm.grids, probs, strict=True):
                 if g.kind != "3d" and action not in _PLANE[g.kind]:
                     continue
-                swept = _cells(swept_cell_operator(g, path, cfg.tube_radius_m, step_m), 0)
+                swept = _cells(swept_cell_operator(g, path, cfg.tube_radius_m), 0)
                 for c in swept:
                     j, rest = divmod(c, g.n_el * g.n_r)
                     kk, i = divmod(rest, g.n_r)

@@ -67,23 +67,22 @@ def _dense_oracle(
 def test_swept_cells_between_dense_oracles(seed: int, speed: float, kind: int) -> None:
     """Fast swept set S(rho) lies between the dense oracle's sets at rho - d and rho + d.
 
-    Cells of the first range bin are left out: they are thin wedges at the apex where a
-    finite sampler of either kind can miss a sliver.
+    d = 5 cm covers the oracle's own lattice (2.5 cm); changing rho by 0.1 m in the fast
+    code breaks the test.
     """
     g3, pair = small_grids(seed)
     grid = (g3[0], pair[0], pair[1])[kind]
-    ens = TrajectoryEnsemble.sample(TrajectoryModel(), ACTIONS, 2, np.random.default_rng(seed))
+    ens = TrajectoryEnsemble.sample(TrajectoryModel(), ACTIONS, 1, np.random.default_rng(seed))
     ts = ens.at_speed(speed, horizon_s=8.0, step_m=0.1)
     paths = ts.points_m.reshape(-1, *ts.points_m.shape[2:])
-    rho, d = 0.3, 0.08
-    fast = swept_cell_operator(grid, paths, rho, 0.1)
-    inner = _dense_oracle(grid, paths, rho - d, 0.03)
-    outer = _dense_oracle(grid, paths, rho + d, 0.03)
+    rho, d = 0.3, 0.05
+    fast = swept_cell_operator(grid, paths, rho)
+    inner = _dense_oracle(grid, paths, rho - d, 0.025)
+    outer = _dense_oracle(grid, paths, rho + d, 0.025)
     for t in range(paths.shape[0]):
         cells = {int(c) for c in fast.indices[fast.indptr[t] : fast.indptr[t + 1]]}
-        keep = {c for c in cells | inner[t] | outer[t] if c % grid.n_r != 0}
-        assert (inner[t] & keep) <= cells, f"path {t}: fast sweep misses cells"
-        assert (cells & keep) <= outer[t], f"path {t}: fast sweep has cells beyond rho"
+        assert inner[t] <= cells, f"path {t}: fast sweep misses cells"
+        assert cells <= outer[t], f"path {t}: fast sweep has cells beyond rho"
 
 
 def test_operator_rows_exclusions_and_entries() -> None:
@@ -91,7 +90,7 @@ def test_operator_rows_exclusions_and_entries() -> None:
     ens = TrajectoryEnsemble.sample(TrajectoryModel(), ACTIONS, 3, np.random.default_rng(0))
     ts = ens.at_speed(1.5, horizon_s=10.0, step_m=0.1)
     paths = ts.points_m.reshape(-1, *ts.points_m.shape[2:])
-    full = swept_cell_operator(g, paths, 0.45, 0.1)
+    full = swept_cell_operator(g, paths, 0.45)
     assert full.shape == (15, g.n_cells)
     assert np.all(full.data == 1.0)
     for t in range(15):  # each cell at most once per trajectory
@@ -99,12 +98,12 @@ def test_operator_rows_exclusions_and_entries() -> None:
         assert row.size == np.unique(row).size > 50
     rows = np.zeros(15, dtype=bool)
     rows[[0, 4]] = True
-    sub = swept_cell_operator(g, paths, 0.45, 0.1, rows=rows)
+    sub = swept_cell_operator(g, paths, 0.45, rows=rows)
     assert sub.getnnz(axis=1)[~rows].sum() == 0
     assert (sub[[0, 4]] != full[[0, 4]]).nnz == 0
     excl = np.zeros(g.n_cells, dtype=bool)
     excl[(2 * g.n_el + 2) * g.n_r : (2 * g.n_el + 3) * g.n_r] = True  # centre sector
-    ex = swept_cell_operator(g, paths, 0.45, 0.1, excluded_cells=excl)
+    ex = swept_cell_operator(g, paths, 0.45, excluded_cells=excl)
     assert ex[:, excl].nnz == 0
     assert full[:, excl].nnz > 0
     assert (ex[:, ~excl] != full[:, ~excl]).nnz == 0
@@ -114,7 +113,7 @@ def test_straight_tube_in_3d_sweeps_centre_and_near_neighbours_only() -> None:
     (g,) = paper_3d()
     path = np.zeros((1, 201, 3))
     path[0, :, 0] = np.linspace(0.0, 20.0, 201)
-    a = swept_cell_operator(g, path, 0.45, 0.1)
+    a = swept_cell_operator(g, path, 0.45)
     sector = a.indices // g.n_r
     rng_bin = a.indices % g.n_r
     centre = 2 * g.n_el + 2
