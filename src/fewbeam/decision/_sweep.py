@@ -177,10 +177,11 @@ def swept_cell_operator(
     if idx.size == 0 or paths_m.shape[1] == 0:
         return sp.csr_matrix((n_paths, grid.n_cells))
     paths = _densify(np.asarray(paths_m[idx], dtype=np.float64), 0.5 * rho_m)
-    gap = (
-        float(np.linalg.norm(np.diff(paths, axis=1), axis=-1).max()) if paths.shape[1] > 1 else 0.0
-    )
-    rho = math.sqrt(rho_m**2 + (0.5 * gap) ** 2)
+    if paths.shape[1] > 1:
+        gap = np.linalg.norm(np.diff(paths, axis=1), axis=-1).max(axis=1)  # per path
+    else:
+        gap = np.zeros(paths.shape[0])
+    rho = np.repeat(np.sqrt(rho_m**2 + (0.5 * gap) ** 2), paths.shape[1])[:, None]
     pts = paths.reshape(-1, 3)
     owner = np.repeat(idx, paths.shape[1])
     x, y, z = pts[:, 0], pts[:, 1], pts[:, 2]
@@ -198,7 +199,7 @@ def swept_cell_operator(
         gamma = _angle_to_sectors_3d(pts, az, el)
     gamma = gamma.reshape(pts.shape[0], -1)  # (n, n_sectors), sector = j * n_el + k
     rr = big_r[:, None]
-    disc = rho * rho - (rr * np.sin(gamma)) ** 2
+    disc = rho * rho - (rr * np.sin(gamma)) ** 2  # rho: (n, 1), per path
     hit = disc >= 0.0
     p_i, s_i = np.nonzero(hit)
     centre = rr[p_i, 0] * np.cos(gamma[p_i, s_i])
