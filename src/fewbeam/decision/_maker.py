@@ -167,7 +167,7 @@ class DecisionMaker:
         n_r = gs[0].n_r
         # Near-cell weight w_i = (I_x - i c_d) / I_x, i 0-based, broadcast over (az, el, r).
         w = (n_r - np.arange(n_r) * cfg.c_d) / n_r
-        self._weights = tuple(np.broadcast_to(w, g.shape) for g in gs)
+        self._weights = tuple(np.ascontiguousarray(np.broadcast_to(w, g.shape)).ravel() for g in gs)
         self._excluded = self._shared_centre_cells() if len(gs) == 2 else None
         self._cache: OrderedDict[int, _Operator] = OrderedDict()
         self._held: str | None = None
@@ -289,7 +289,7 @@ class DecisionMaker:
                     f"probabilities of the {g.kind} grid must lie in [0, 1], got range "
                     f"[{lo!r}, {hi!r}]"
                 )
-            wp = np.minimum(w.ravel() * p.ravel(), _WP_MAX)
+            wp = np.minimum(w * p.ravel(), _WP_MAX)
             parts.append(np.log1p(-wp))
         return parts[0] if len(parts) == 1 else np.concatenate(parts)
 
