@@ -27,9 +27,12 @@ class HealthFlag(enum.IntFlag):
     SATURATED = 1 << 3
     #: A beam has been dead (constant, zero or all missing) for many pings: not used.
     BEAM_DEAD = 1 << 4
-    #: The same ping time as the previous ping: the ping was ignored.
+    #: The same ping time as the previous ping (ignored), or the same levels in every beam
+    #: as the previous ping under a new time (a re-sent ping: it did not update the map).
     PING_DUPLICATE = 1 << 5
-    #: The ping is older than the previous one: ignored (out of order or clock jump back).
+    #: The ping is older than the previous one. Out of order (older by at most
+    #: ``gap_reset_s``): ignored. A clock jump back (older by more): map and background
+    #: reset to the prior and the avoider restarts on the new clock.
     TIME_BACKWARDS = 1 << 6
     #: Many ping intervals since the last ping: the map aged toward the prior.
     TIME_GAP = 1 << 7
@@ -37,7 +40,8 @@ class HealthFlag(enum.IntFlag):
     NAV_MISSING = 1 << 8
     #: Navigation older than the staleness limit: wide motion distributions were used.
     NAV_STALE = 1 << 9
-    #: Navigation implausible (negative or huge speed, huge rates): wide distributions.
+    #: Navigation implausible (negative or huge speed, huge rates or spreads, a time ahead of
+    #: the ping by more than the staleness limit): wide distributions.
     NAV_IMPLAUSIBLE = 1 << 10
     #: The background (H0) estimate is still warming up: the ping did not update the map.
     BACKGROUND_WARMUP = 1 << 11
@@ -45,7 +49,8 @@ class HealthFlag(enum.IntFlag):
     BEAM_NOISE = 1 << 12
     #: The waypoint could not be used (no heading in the navigation, or not finite).
     WAYPOINT_UNUSABLE = 1 << 13
-    #: No usable ping for longer than the blind limit: the avoider is flying blind.
+    #: No usable ping for longer than the blind limit (pings without a usable time count as
+    #: one ping interval each): the avoider is flying blind.
     BLIND = 1 << 14
     #: The supplied background had the wrong shape or was not finite: estimated instead.
     BACKGROUND_INVALID = 1 << 15

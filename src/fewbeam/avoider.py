@@ -61,6 +61,14 @@ class Waypoint:
     pitch_rad: float = 0.0
 
 
+def _finite_real(value: object) -> bool:
+    return (
+        isinstance(value, int | float | np.integer | np.floating)
+        and not isinstance(value, bool)
+        and math.isfinite(value)
+    )
+
+
 def _positive(name: str, value: object, *, allow_zero: bool = False) -> None:
     ok = isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value)
     if not ok or value < 0 or (value == 0 and not allow_zero):  # type: ignore[operator]
@@ -353,6 +361,7 @@ class Avoider:
         self._last_speed: tuple[float, float] | None = None
         self._dead_count = np.zeros(self._geometry.n_beams, dtype=np.int64)
         self._prev_levels: FloatArray | None = None
+        self._idle_pings = 0
 
     # ----------------------------------------------------------------- step
     def step(
@@ -418,7 +427,20 @@ class _Step:
     def run(self) -> Decision:
         av = self.av
         levels, t = self._check_ping()
+        if t is not None and av._last_t is not None and av._last_t - t > self.cfg.gap_reset_s:
+            # Far older than the last ping: not a ping out of order but the clock jumping
+            # back. The time elapsed is unknown, as after a long gap: restart on the new
+            # clock from the prior (the background estimator needs increasing times).
+            self.flag(
+                HealthFlag.TIME_BACKWARDS,
+                f"clock jumped back from t={av._last_t:g} s to t={t:g} s: map and "
+                "background reset, restarting on the new clock",
+            )
+            av._map.reset()
+            av._background.reset()
+            av._last_t = av._last_good_ping_t = av._last_speed = None
         if t is None or (av._last_t is not None and t <= av._last_t):
+            av._idle_pings += 1
             if t is not None and t == av._last_t:
                 self.flag(HealthFlag.PING_DUPLICATE, f"ping at t={t:g} s repeats the last one")
             elif t is not None:
@@ -432,6 +454,7 @@ class _Step:
             return self._decide(t_now)
         tau = 0.0 if av._last_t is None else t - av._last_t
         av._last_t = t
+        av._idle_pings = 0
         dist = self._motion(t)
         self._propagate(dist, tau)
         if levels is not None:
@@ -487,6 +510,7 @@ class _Step:
                 self.flag(HealthFlag.SATURATED, f"{n_sat} samples at or above saturation")
         # Dead or stuck beams: all missing, or constant over range, or identical to last ping.
         finite = np.isfinite(lv)
+        resent = False
         with np.errstate(invalid="ignore"):
             constant = np.nanmax(np.where(finite, lv, -np.inf), axis=1) - np.nanmin(
                 np.where(finite, lv, np.inf), axis=1
@@ -497,6 +521,14 @@ class _Step:
                 (lv == av._prev_levels) | (np.isnan(lv) & np.isnan(av._prev_levels)), axis=1
             )
             dead_now |= same
+            if same.all() and finite.any():
+                # Every beam repeats the last ping bit for bit under a new time: a re-sent
+                # ping. Counting its evidence twice would make the map overconfident.
+                self.flag(
+                    HealthFlag.PING_DUPLICATE,
+                    "levels identical to the last ping's in every beam (re-sent): not used",
+                )
+                resent = True
         av._prev_levels = lv.copy()
         av._dead_count = np.where(dead_now, av._dead_count + 1, 0)
         dead = av._dead_count >= cfg.dead_beam_pings
@@ -504,14 +536,13 @@ class _Step:
             self.dead = tuple(n for n, d in zip(g.beam_names, dead, strict=True) if d)
             self.flag(HealthFlag.BEAM_DEAD, f"dead or stuck beams not used: {', '.join(self.dead)}")
             lv[dead] = np.nan
+        if resent:
+            lv[:] = np.nan
         if cfg.boat_noise_rejection and av._background.ready:
-            raised = (
-                np.nanmedian(
-                    np.where(np.isfinite(lv), lv - av._background.background_db, np.nan), axis=1
-                )
-                if np.isfinite(lv).any()
-                else np.full(g.n_beams, np.nan)
-            )
+            excess = np.where(np.isfinite(lv), lv - av._background.background_db, np.nan)
+            rows = np.isfinite(excess).any(axis=1)  # nanmedian warns on an all-NaN row
+            raised = np.full(g.n_beams, np.nan)
+            raised[rows] = np.nanmedian(excess[rows], axis=1)
             # Under H0 the median of a faded level sits 1.59 dB below the mean (10 log10 ln 2).
             noisy = np.nan_to_num(raised, nan=-np.inf) + 1.59 > cfg.noise_rejection_db
             if noisy.any():
@@ -532,14 +563,22 @@ class _Step:
             self.flag(HealthFlag.NAV_MISSING, "no navigation: wide motion distributions")
         elif not isinstance(nav, NavState):
             self.flag(HealthFlag.NAV_MISSING, f"navigation is a {type(nav).__name__}: ignored")
+        elif nav.t_s - t > cfg.nav_max_age_s:
+            self.flag(
+                HealthFlag.NAV_IMPLAUSIBLE,
+                f"navigation time {nav.t_s:g} s is {nav.t_s - t:.3g} s ahead of the ping: "
+                "wide motion distributions",
+            )
         elif t - nav.t_s > cfg.nav_max_age_s:
             self.flag(
                 HealthFlag.NAV_STALE,
                 f"navigation {t - nav.t_s:.3g} s old (limit {cfg.nav_max_age_s:g} s): wide "
                 "motion distributions",
             )
-        elif not self._plausible(nav):
-            self.flag(HealthFlag.NAV_IMPLAUSIBLE, "implausible navigation: wide distributions")
+        elif (bad := self._implausible(nav)) is not None:
+            self.flag(
+                HealthFlag.NAV_IMPLAUSIBLE, f"implausible navigation {bad}: wide distributions"
+            )
         else:
             usable = nav
         dist = motion_distribution_from_nav(usable, cfg.motion)
@@ -554,16 +593,30 @@ class _Step:
         self.speed = min(max(speed, 0.0), cfg.decision.max_speed_mps)
         return dist
 
-    def _plausible(self, nav: NavState) -> bool:
+    def _implausible(self, nav: NavState) -> str | None:
+        """The first implausible field as ``name=value``, or ``None``.
+
+        Spreads are limits too: a huge std would spread the map over kilometres.
+        """
         cfg = self.cfg
         if nav.speed_mps is not None and not -0.5 <= nav.speed_mps <= cfg.max_speed_mps:
-            return False
-        for rate in (nav.yaw_rate_rps, nav.pitch_rate_rps):
-            if rate is not None and abs(rate) > cfg.max_rate_rps:
-                return False
-        return not any(
-            v is not None and abs(v) > cfg.max_speed_mps for v in (nav.sway_mps, nav.heave_mps)
+            return f"speed_mps={nav.speed_mps:g}"
+        limits = (
+            ("yaw_rate_rps", cfg.max_rate_rps),
+            ("pitch_rate_rps", cfg.max_rate_rps),
+            ("sway_mps", cfg.max_speed_mps),
+            ("heave_mps", cfg.max_speed_mps),
+            ("speed_std_mps", cfg.max_speed_mps),
+            ("sway_std_mps", cfg.max_speed_mps),
+            ("heave_std_mps", cfg.max_speed_mps),
+            ("yaw_rate_std_rps", cfg.max_rate_rps),
+            ("pitch_rate_std_rps", cfg.max_rate_rps),
         )
+        for name, limit in limits:
+            v = getattr(nav, name)
+            if v is not None and abs(v) > limit:
+                return f"{name}={v:g}"
+        return None
 
     # ----------------------------------------------------------------- work
     def _propagate(self, dist: MotionDistribution, tau: float) -> None:
@@ -594,11 +647,12 @@ class _Step:
     def _background_for(self, levels: FloatArray) -> FloatArray | None:
         av, cfg, g = self.av, self.cfg, self.av.geometry
         if cfg.background == "model" and self.model_background is not None:
-            try:
-                bg = np.asarray(self.model_background, dtype=np.float64)
-            except (TypeError, ValueError):
+            try:  # any object: a malformed background is flagged, never raised
+                raw = np.asarray(self.model_background)
+                bg = np.empty(0) if np.iscomplexobj(raw) else np.asarray(raw, dtype=np.float64)
+            except Exception:
                 bg = np.empty(0)
-            if bg.shape == (g.n_beams, g.n_bins) and not np.isinf(bg).any():
+            if bg.shape == (g.n_beams, g.n_bins) and np.isfinite(bg).all():
                 return bg
             self.flag(
                 HealthFlag.BACKGROUND_INVALID,
@@ -631,7 +685,8 @@ class _Step:
 
     def _decide(self, t: float) -> Decision:
         av, cfg = self.av, self.cfg
-        if av._last_good_ping_t is None or t - av._last_good_ping_t > cfg.blind_after_s:
+        idle_s = av._idle_pings * av.geometry.ping_interval_s  # pings without a usable time
+        if av._last_good_ping_t is None or t - av._last_good_ping_t + idle_s > cfg.blind_after_s:
             self.flag(HealthFlag.BLIND, "no usable ping recently: deciding on the aged map")
         result: DecisionResult = av._decider.choose(
             tuple(grid.probability() for grid in av._map.grids),
@@ -665,7 +720,7 @@ class _Step:
             not isinstance(wp, Waypoint)
             or not isinstance(nav, NavState)
             or nav.heading_rad is None
-            or not (math.isfinite(wp.heading_rad) and math.isfinite(wp.pitch_rad))
+            or not (_finite_real(wp.heading_rad) and _finite_real(wp.pitch_rad))
         ):
             self.flag(
                 HealthFlag.WAYPOINT_UNUSABLE,
