@@ -1,0 +1,51 @@
+"""Replay a recorded run through the avoider with other settings (needs the ``tools`` extra).
+
+The paper's post-processing, as a tool: :func:`replay_log` re-runs the avoider open loop on
+a :class:`fewbeam.io.RunLog`'s pings and navigation once per :class:`ReplaySetting`
+(a sensitivity and avoider overrides) and returns each setting's decisions and metrics;
+:func:`replay` reads a run log or a ROS 2 bag and writes ``summary.json`` and figures;
+:func:`replay_command` is what ``fewbeam replay`` calls. See ``docs/replay.md``.
+"""
+
+from fewbeam.replay._command import (
+    DEFAULT_SENSITIVITIES_DB,
+    load_recording,
+    replay,
+    replay_command,
+    replay_summary,
+)
+from fewbeam.replay._core import (
+    DEFAULT_SNAPSHOT_RANGE_M,
+    ReplayResult,
+    SettingResult,
+    TruthView,
+    replay_log,
+    truth_view,
+)
+from fewbeam.replay._metrics import decision_metrics, in_corridor_ned
+from fewbeam.replay._settings import (
+    ReplaySetting,
+    avoider_config,
+    config_from_settings_json,
+    parse_sets,
+)
+
+__all__ = [
+    "DEFAULT_SENSITIVITIES_DB",
+    "DEFAULT_SNAPSHOT_RANGE_M",
+    "ReplayResult",
+    "ReplaySetting",
+    "SettingResult",
+    "TruthView",
+    "avoider_config",
+    "config_from_settings_json",
+    "decision_metrics",
+    "in_corridor_ned",
+    "load_recording",
+    "parse_sets",
+    "replay",
+    "replay_command",
+    "replay_log",
+    "replay_summary",
+    "truth_view",
+]

@@ -1,0 +1,208 @@
+"""Replay settings: a sensitivity and avoider overrides, and the configuration they make.
+
+A replay starts from the avoider settings the run was recorded with (the log's
+``Avoidance.settings_json``, the defaults when there is none), sets the sensitivity Δ and
+applies ``--set key=value`` overrides whose keys are :class:`fewbeam.AvoiderConfig` field
+names, dotted into its parts at any depth (``measurement.family``,
+``decision.trajectory_model.yaw_rate_std_rps``); a leading ``avoider.`` is accepted.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from types import MappingProxyType
+from typing import Any
+
+from fewbeam.avoider import AvoiderConfig
+from fewbeam.errors import ConfigError, FewbeamError
+
+__all__ = ["ReplaySetting", "avoider_config", "config_from_settings_json", "parse_sets"]
+
+
+def _frozen_mapping(value: Mapping[str, Any]) -> Mapping[str, Any]:
+    return MappingProxyType(dict(value))
+
+
+@dataclass(frozen=True)
+class ReplaySetting:
+    """One setting to replay a run with.
+
+    Parameters
+    ----------
+    sensitivity_db
+        Δ (dB, >= 0), or ``None`` to keep the recorded (or overridden) value.
+    overrides
+        Avoider settings by dotted name (``{"boat_noise_rejection": True}``); values as
+        TOML gives them.
+    label
+        Name in figures and the summary; default from Δ and the overrides.
+
+    Raises
+    ------
+    ConfigError
+        ``sensitivity_db`` negative or not finite, or an override key that is not a string.
+
+    Examples
+    --------
+    >>> ReplaySetting(4.0).name
+    '4 dB'
+    >>> ReplaySetting(4.0, {"boat_noise_rejection": True}).name
+    '4 dB, boat_noise_rejection=true'
+    """
+
+    sensitivity_db: float | None = None
+    overrides: Mapping[str, Any] = field(default_factory=dict)
+    label: str | None = None
+
+    def __post_init__(self) -> None:
+        s = self.sensitivity_db
+        if s is not None:
+            ok = isinstance(s, int | float) and not isinstance(s, bool) and math.isfinite(s)
+            if not ok or s < 0:
+                raise ConfigError(
+                    f"must be a finite number of dB >= 0, got {s!r}", key="sensitivity_db"
+                )
+            object.__setattr__(self, "sensitivity_db", float(s))
+        for key in self.overrides:
+            if not isinstance(key, str) or not key:
+                raise ConfigError(f"override keys must be non-empty strings, got {key!r}")
+        object.__setattr__(self, "overrides", _frozen_mapping(self.overrides))
+
+    @property
+    def name(self) -> str:
+        """The label, or one made from Δ and the overrides."""
+        if self.label:
+            return self.label
+        parts = [] if self.sensitivity_db is None else [f"{self.sensitivity_db:g} dB"]
+        parts += [f"{k}={json.dumps(v)}" for k, v in self.overrides.items()]
+        return ", ".join(parts) or "recorded settings"
+
+
+def parse_sets(texts: Sequence[str]) -> dict[str, Any]:
+    """``key=value`` strings to overrides, the values parsed as TOML (later ones win).
+
+    >>> parse_sets(["boat_noise_rejection=true", "decision.risk_tolerance=0.2"])
+    {'boat_noise_rejection': True, 'decision.risk_tolerance': 0.2}
+
+    Raises
+    ------
+    ConfigError
+        A text without ``=`` or with a value that is not TOML.
+    """
+    from fewbeam.io._toml import parse_overrides
+
+    return parse_overrides(texts)
+
+
+def _coerce(current: Any, value: Any) -> Any:
+    """A JSON or TOML value in the type of the field's current value."""
+    if isinstance(current, tuple) and isinstance(value, list | tuple):
+        if current and all(isinstance(c, tuple) for c in current):
+            return tuple(_coerce(current[0], v) for v in value)
+        return tuple(_coerce(current[0] if current else None, v) for v in value)
+    if isinstance(current, float) and isinstance(value, str):
+        try:
+            return float(value)  # "inf", "nan" as written by the run log's settings
+        except ValueError:
+            return value
+    if isinstance(current, float) and isinstance(value, int) and not isinstance(value, bool):
+        return float(value)
+    return value
+
+
+def _build(default: Any, data: Mapping[str, Any], path: str, strict: bool) -> Any:
+    """``default`` (a dataclass) with the fields named in ``data`` replaced, recursively."""
+    names = {f.name: f for f in dataclasses.fields(default) if f.init}
+    changes: dict[str, Any] = {}
+    for key, value in data.items():
+        where = f"{path}{key}"
+        if key not in names:
+            if strict:
+                raise ConfigError(f"no such avoider setting; settings: {sorted(names)}", key=where)
+            continue
+        current = getattr(default, key)
+        if dataclasses.is_dataclass(current) and isinstance(value, Mapping):
+            changes[key] = _build(current, value, f"{where}.", strict)
+        elif dataclasses.is_dataclass(current):
+            raise ConfigError(f"is a table of settings, got {value!r}", key=where)
+        else:
+            changes[key] = _coerce(current, value)
+    try:
+        return dataclasses.replace(default, **changes)
+    except FewbeamError as exc:
+        raise ConfigError(str(exc), key=path.rstrip(".") or None) from None
+    except TypeError as exc:
+        raise ConfigError(
+            f"a setting has the wrong type: {exc}", key=path.rstrip(".") or None
+        ) from None
+
+
+def _nest(overrides: Mapping[str, Any]) -> dict[str, Any]:
+    out: dict[str, Any] = {}
+    for key, value in overrides.items():
+        parts = key.split(".")
+        if parts[0] == "avoider" and len(parts) > 1:
+            parts = parts[1:]
+        node = out
+        for part in parts[:-1]:
+            nxt = node.setdefault(part, {})
+            if not isinstance(nxt, dict):
+                raise ConfigError("is set both as a value and as a table", key=key)
+            node = nxt
+        node[parts[-1]] = value
+    return out
+
+
+def config_from_settings_json(text: str) -> AvoiderConfig:
+    """The :class:`AvoiderConfig` a run log's ``settings_json`` records.
+
+    Keys this version does not know (a newer or foreign producer) are ignored; the
+    defaults fill what is missing.
+
+    >>> from fewbeam.scenario._output import settings_json
+    >>> cfg = AvoiderConfig().replace(**{"measurement.sensitivity_db": 4.0})
+    >>> config_from_settings_json(settings_json(cfg)) == cfg
+    True
+
+    Raises
+    ------
+    ConfigError
+        The text is not a JSON object, or a known setting has an invalid value.
+    """
+    try:
+        data = json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise ConfigError(f"the recorded avoider settings are not JSON: {exc}") from None
+    if not isinstance(data, dict):
+        raise ConfigError("the recorded avoider settings are not a JSON object")
+    cfg = _build(AvoiderConfig(), data, "", strict=False)
+    assert isinstance(cfg, AvoiderConfig)
+    return cfg
+
+
+def avoider_config(base: AvoiderConfig, setting: ReplaySetting) -> AvoiderConfig:
+    """``base`` with the setting's overrides applied, then its sensitivity.
+
+    >>> cfg = avoider_config(AvoiderConfig(), ReplaySetting(4.0, {"boat_noise_rejection": True}))
+    >>> cfg.measurement.sensitivity_db, cfg.boat_noise_rejection
+    (4.0, True)
+
+    Raises
+    ------
+    ConfigError
+        An unknown key (the error's ``key`` names it, with the settings there are) or an
+        invalid value.
+    """
+    nested = _nest(setting.overrides)
+    if setting.sensitivity_db is not None:
+        nested.setdefault("measurement", {})
+        if not isinstance(nested["measurement"], dict):
+            raise ConfigError("is a table of settings", key="measurement")
+        nested["measurement"]["sensitivity_db"] = setting.sensitivity_db
+    cfg = _build(base, nested, "", strict=True)
+    assert isinstance(cfg, AvoiderConfig)
+    return cfg
