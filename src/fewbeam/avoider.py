@@ -26,6 +26,7 @@ from fewbeam.decision import DecisionConfig, DecisionMaker, DecisionResult
 from fewbeam.errors import ConfigError, FewbeamError
 from fewbeam.map import PolarMap
 from fewbeam.measurement import BackgroundEstimator, MeasurementModel, log_likelihood_ratio
+from fewbeam.measurement._adaptive import AdaptiveSensitivity
 from fewbeam.motion import (
     MotionConfig,
     MotionDistribution,
@@ -114,9 +115,20 @@ class AvoiderConfig:
         A beam that is all missing or constant for this many consecutive pings is dead.
     boat_noise_rejection
         Leave out a beam-ping whose median level over range is raised by more than
-        ``noise_rejection_db`` above the background (broadband noise, not an echo).
+        ``noise_rejection_db`` above the background (broadband noise, not an echo, which
+        sits at a few ranges and does not move the median); a smaller but significant
+        raise (beyond 2.5 standard errors of the median) is subtracted from that
+        beam-ping, so that it adds no evidence while an echo still stands out.
     noise_rejection_db
         Threshold of the boat-noise test (dB).
+    adaptive_sensitivity
+        Derive Δ per beam from the recent background statistics to hold
+        ``adaptive_target_rate`` (:class:`~fewbeam.measurement.AdaptiveSensitivity`);
+        ``measurement.sensitivity_db`` is then only the value used during warm-up.
+    adaptive_target_rate
+        Per-sample probability that ten background pings of a cell push it toward
+        "occupied" (``docs/replay.md``), in (0, 0.5); 5e-3 gives Δ ≈ 7 dB on Rayleigh
+        background.
     blind_after_s
         No usable ping for this long sets the ``BLIND`` health flag.
 
@@ -147,6 +159,8 @@ class AvoiderConfig:
     boat_noise_rejection: bool = False
     noise_rejection_db: float = 3.0
     blind_after_s: float = 1.0
+    adaptive_sensitivity: bool = False
+    adaptive_target_rate: float = 5e-3
 
     def __post_init__(self) -> None:
         if self.representation not in ("2x2d", "3d"):
@@ -192,6 +206,13 @@ class AvoiderConfig:
                 raise ConfigError(f"must be an integer >= 1, got {v!r}", key=name)
         if not isinstance(self.boat_noise_rejection, bool):
             raise ConfigError("must be true or false", key="boat_noise_rejection")
+        if not isinstance(self.adaptive_sensitivity, bool):
+            raise ConfigError("must be true or false", key="adaptive_sensitivity")
+        rate = self.adaptive_target_rate
+        if isinstance(rate, bool) or not isinstance(rate, int | float) or not 0 < rate < 0.5:
+            raise ConfigError(
+                f"must be a probability in (0, 0.5), got {rate!r}", key="adaptive_target_rate"
+            )
 
     def replace(self, **changes: object) -> AvoiderConfig:
         """A copy with some fields changed; dotted names reach into the parts.
@@ -320,6 +341,13 @@ class Avoider:
             min_level_db=cfg.measurement.min_level_db,
             max_level_db=cfg.measurement.max_level_db,
         )
+        self._adaptive = AdaptiveSensitivity(
+            geometry.n_beams,
+            target_rate=cfg.adaptive_target_rate,
+            default_db=max(cfg.measurement.sensitivity_db, 1e-3),
+            family=cfg.measurement.family,
+            lognormal_mean_offset_db=cfg.measurement.lognormal_mean_offset_db,
+        )
         self.reset()
 
     # --------------------------------------------------------------- access
@@ -343,6 +371,13 @@ class Avoider:
         """The current background estimate (H0), shape ``(n_beams, n_bins)``."""
         return self._background.background_db
 
+    @property
+    def sensitivity_db(self) -> FloatArray:
+        """The sensitivity Δ per beam now in use (dB), shape ``(n_beams,)``."""
+        if self._config.adaptive_sensitivity and self._adaptive.ready:
+            return self._adaptive.sensitivity_db
+        return np.full(self._geometry.n_beams, self._config.measurement.sensitivity_db)
+
     def occupancy(self) -> Mapping[str, FloatArray]:
         """Occupancy probabilities by grid: ``{"3d": ...}`` or ``{"horizontal", "vertical"}``."""
         return MappingProxyType({g.grid.kind: g.probability() for g in self._map.grids})
@@ -355,6 +390,7 @@ class Avoider:
         """Forget the map, the background and all history."""
         self._map.reset()
         self._background.reset()
+        self._adaptive.reset()
         self._decider.reset()
         self._last_t: float | None = None
         self._last_good_ping_t: float | None = None
@@ -545,6 +581,13 @@ class _Step:
             raised[rows] = np.nanmedian(excess[rows], axis=1)
             # Under H0 the median of a faded level sits 1.59 dB below the mean (10 log10 ln 2).
             noisy = np.nan_to_num(raised, nan=-np.inf) + 1.59 > cfg.noise_rejection_db
+            # Weaker broadband noise (beyond 2.5 sigma of the median of n faded levels,
+            # sigma ~ 6.26 dB / sqrt(n)) is read against the raised floor of this beam-ping,
+            # so that it adds no evidence while an echo at one range still stands out.
+            mean_raise = np.nan_to_num(raised, nan=-np.inf) + 1.59
+            floor_db = 15.65 / np.sqrt(np.maximum(np.isfinite(excess).sum(axis=1), 1))
+            lift = ~noisy & (mean_raise > floor_db)
+            lv[lift] -= mean_raise[lift, None]
             if noisy.any():
                 self.noisy = tuple(n for n, d in zip(g.beam_names, noisy, strict=True) if d)
                 self.flag(
@@ -675,7 +718,11 @@ class _Step:
             )
             exclude = None
         else:
-            result = log_likelihood_ratio(levels, bg, cfg.measurement)
+            adaptive = cfg.adaptive_sensitivity and av._adaptive.ready
+            sens = av._adaptive.sensitivity_db if adaptive else None
+            result = log_likelihood_ratio(levels, bg, cfg.measurement, sens)
+            if cfg.adaptive_sensitivity:
+                av._adaptive.update(levels, bg, t)
             av._map.add_beam_log_likelihood_ratio(result.llr, result.valid)
             # Do not learn as background what the ping itself says is an obstacle. Only
             # strong evidence is left out (an H0 sample passes 5 nats with probability
