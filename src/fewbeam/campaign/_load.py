@@ -1,0 +1,234 @@
+"""Loading campaigns: files, shipped names, cross-table checks, fingerprints (private module)."""
+
+from __future__ import annotations
+
+import difflib
+import hashlib
+import importlib.resources
+import json
+import os
+import weakref
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+from fewbeam.campaign._config import Campaign
+from fewbeam.errors import ConfigError
+from fewbeam.io._toml import ConfigProblem, load_toml, loads_toml, raise_problems, validate_config
+
+__all__ = [
+    "HULL_RADIUS_M",
+    "campaign_fingerprint",
+    "campaign_from_dict",
+    "campaign_source",
+    "campaign_to_dict",
+    "list_campaigns",
+    "load_campaign",
+    "shipped_campaign_names",
+]
+
+#: Hull radius of each vehicle model (m), the scenario file's defaults.
+HULL_RADIUS_M = {"kinematic": 0.15, "remus100": 0.095}
+
+_SOURCES: dict[int, tuple[weakref.ref[Campaign], str]] = {}
+
+
+def _shipped_dir() -> Any:
+    return importlib.resources.files("fewbeam") / "data" / "campaigns"
+
+
+def shipped_campaign_names() -> list[str]:
+    """Names of the campaigns shipped with fewbeam, sorted.
+
+    >>> "beams" in shipped_campaign_names()
+    True
+    """
+    return sorted(
+        p.name.removesuffix(".toml")
+        for p in _shipped_dir().iterdir()
+        if p.name.endswith(".toml") and p.is_file()
+    )
+
+
+def list_campaigns() -> list[tuple[str, str]]:
+    """``(name, first line of the description)`` of every shipped campaign."""
+    out: list[tuple[str, str]] = []
+    for name in shipped_campaign_names():
+        c = load_campaign(name)
+        text = c.campaign.description.strip()
+        out.append((name, text.splitlines()[0] if text else ""))
+    return out
+
+
+def _is_name(path_or_name: str | os.PathLike[str]) -> bool:
+    text = os.fspath(path_or_name)
+    return (
+        isinstance(path_or_name, str)
+        and "/" not in text
+        and os.sep not in text
+        and (not text.endswith(".toml"))
+    )
+
+
+def load_campaign(
+    path_or_name: str | os.PathLike[str], *, overrides: Mapping[str, Any] | None = None
+) -> Campaign:
+    """Read and validate a campaign file, or a shipped campaign by name.
+
+    Parameters
+    ----------
+    path_or_name
+        A TOML file, or the name of a shipped campaign (no path separator, no ``.toml``),
+        e.g. ``"beams"``.
+    overrides
+        Dotted keys set before validation, e.g. ``{"campaign.encounters_per_cell": 10}``.
+
+    Returns
+    -------
+    Campaign
+
+    Raises
+    ------
+    ConfigError
+        The file is missing or not TOML, or the campaign is invalid: one line per problem,
+        ``<file>: <dotted.key>: <expected> (got <value>)``.
+
+    Examples
+    --------
+    >>> c = load_campaign("beams")
+    >>> c.campaign.name, c.grid_factors["layout"]
+    ('beams', ('single', 'h3', 'h5', 'cross9'))
+    >>> load_campaign("beam")
+    Traceback (most recent call last):
+    ...
+    fewbeam.errors.ConfigError: beam: no shipped campaign of that name; did you mean 'beams'?
+    """
+    if _is_name(path_or_name):
+        name = str(path_or_name)
+        names = shipped_campaign_names()
+        if name not in names:
+            close = difflib.get_close_matches(name, names, n=1)
+            hint = f"did you mean {close[0]!r}?" if close else f"shipped: {', '.join(names)}"
+            raise ConfigError(f"no shipped campaign of that name; {hint}", source=name)
+        source = f"{name}.toml"
+        data = loads_toml((_shipped_dir() / source).read_text(encoding="utf-8"), source)
+    else:
+        source = os.fspath(path_or_name)
+        data = load_toml(Path(path_or_name))
+    return campaign_from_dict(data, source, overrides=overrides)
+
+
+def campaign_from_dict(
+    data: Mapping[str, Any],
+    source: str = "<campaign>",
+    *,
+    overrides: Mapping[str, Any] | None = None,
+) -> Campaign:
+    """Validate a campaign given as a parsed TOML table (see :func:`load_campaign`).
+
+    Raises
+    ------
+    ConfigError
+        One line per problem, naming ``source`` and the dotted key.
+
+    Examples
+    --------
+    >>> campaign_from_dict({"campaign": {"name": "x", "encounters_per_cell": 0}}, "x.toml")
+    Traceback (most recent call last):
+    ...
+    fewbeam.errors.ConfigError: x.toml: campaign.encounters_per_cell: expected a value >= 1 (got 0)
+    """
+    campaign = validate_config(Campaign, data, source, overrides=overrides)
+    raise_problems(_cross_checks(campaign), source)
+    key = id(campaign)
+    _SOURCES[key] = (weakref.ref(campaign, lambda _: _SOURCES.pop(key, None)), source)
+    return campaign
+
+
+def campaign_source(campaign: Campaign) -> str:
+    """The file (or other origin) a campaign was loaded from, for messages."""
+    entry = _SOURCES.get(id(campaign))
+    if entry is not None and entry[0]() is campaign:
+        return entry[1]
+    return f"campaign {campaign.campaign.name!r}"
+
+
+def campaign_to_dict(campaign: Campaign) -> dict[str, Any]:
+    """The campaign as a plain table that validates back to itself.
+
+    >>> c = load_campaign("beams")
+    >>> campaign_from_dict(campaign_to_dict(c)) == c
+    True
+    """
+    out: dict[str, Any] = campaign.model_dump(mode="json", exclude_none=True)
+    return out
+
+
+def campaign_fingerprint(campaign: Campaign) -> str:
+    """SHA-256 (hex) of everything that decides the runs' results (not the description).
+
+    Two campaigns with the same fingerprint produce the same rows, so results of one may
+    be resumed by the other; an output folder holding another fingerprint is refused.
+
+    >>> len(campaign_fingerprint(load_campaign("beams")))
+    64
+    """
+    table = campaign_to_dict(campaign)
+    table["campaign"].pop("description", None)
+    text = json.dumps(table, sort_keys=True, separators=(",", ":"))
+    return hashlib.sha256(text.encode("utf-8")).hexdigest()
+
+
+def _target_half_width_m(kind: str, size_m: float) -> float:
+    """Lateral half-width of the obstacle across the track (m), drift included."""
+    return size_m + (0.4 if kind == "tethered_float" else 0.0)
+
+
+def _cross_checks(c: Campaign) -> list[ConfigProblem]:
+    problems: list[ConfigProblem] = []
+    grid, rand = c.grid_factors, c.random_factors
+    for name in grid:
+        if name in rand:
+            problems.append(
+                ConfigProblem(
+                    f"factors.random.{name}",
+                    "expected a factor in factors.grid or factors.random, not both",
+                )
+            )
+    e, b = c.encounter, c.base
+    sizes = list(grid.get("target_size_m", ()))
+    kinds = list(grid.get("target_kind", ())) or [e.target_kind]
+    draw = rand.get("target_size_m")
+    if draw is not None:
+        sizes += [float(v) for v in getattr(draw, "uniform", None) or ()]
+        sizes += [float(v) for v in draw.choice or ()]
+    if "target_kind" in rand:
+        kinds += list(rand["target_kind"].choice or ())
+    size = max(sizes or [e.target_size_m])
+    reach = HULL_RADIUS_M[b.vehicle] + max(_target_half_width_m(k, size) for k in kinds)
+    if e.on_track_fraction < 1.0 and e.miss_lateral_m[0] <= reach:
+        problems.append(
+            ConfigProblem(
+                "encounter.miss_lateral_m",
+                f"expected a low end above hull radius + target half-width = {reach:g} m, so "
+                "that off-track obstacles are missed by the straight path",
+                f"{list(e.miss_lateral_m)}",
+            )
+        )
+    if b.depth_m + max(e.miss_vertical_m[1], e.on_track_offset_m) + size >= b.lake_depth_m:
+        problems.append(
+            ConfigProblem(
+                "encounter.miss_vertical_m",
+                f"expected obstacles above the bottom (base.lake_depth_m = {b.lake_depth_m:g} m)",
+                f"{list(e.miss_vertical_m)}",
+            )
+        )
+    if b.depth_m - max(e.miss_vertical_m[1], e.on_track_offset_m) - size <= 0.0:
+        problems.append(
+            ConfigProblem(
+                "encounter.miss_vertical_m",
+                f"expected obstacles below the surface (base.depth_m = {b.depth_m:g} m)",
+                f"{list(e.miss_vertical_m)}",
+            )
+        )
+    return problems

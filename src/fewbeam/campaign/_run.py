@@ -1,0 +1,162 @@
+"""One run of a campaign: its row, from the closed loop or a given run function (private).
+
+A *run function* takes ``(campaign, spec)`` and returns the run's measured values (a
+mapping with some of the metric columns of :data:`~fewbeam.campaign._store.SCHEMA`). The
+production one, :func:`closed_loop_run`, builds the encounter as a scenario, runs the
+closed loop and scores it; tests and quick studies may pass any other (it must be
+picklable, since it travels to the workers). :func:`execute_run` wraps a run function into
+the full row: the run's place, seeds and factor values, timing, version and status. A run
+function that raises gives an error row (``status = "error"``, the error text, the seed),
+never an exception out of the campaign.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+import traceback
+from collections.abc import Callable, Mapping
+from typing import Any
+
+import numpy as np
+
+from fewbeam.campaign._config import Campaign
+from fewbeam.campaign._plan import RunSpec, build_setup, run_spec, straight_path_clearance_m
+
+__all__ = ["RunFunction", "closed_loop_run", "execute_run"]
+
+#: ``(campaign, spec) -> measured values``.
+RunFunction = Callable[[Campaign, RunSpec], Mapping[str, Any]]
+
+_METRICS = (
+    "collided", "collided_with_obstacle", "min_clearance_m", "obstacle_clearance_m",
+    "first_takeover_range_m", "first_takeover_time_s", "takeover_fraction", "takeover_count",
+    "false_alarm_count", "false_alarm_rate_per_min", "unnecessary_manoeuvre",
+    "path_deviation_mean_m", "path_deviation_max_m", "mission_completed",
+    "completion_time_s", "duration_s", "n_pings", "straight_path_clearance_m",
+)  # fmt: skip
+
+
+def _finite(x: Any) -> float | None:
+    if x is None:
+        return None
+    v = float(x)
+    return v if math.isfinite(v) else None
+
+
+def closed_loop_run(campaign: Campaign, spec: RunSpec) -> dict[str, Any]:
+    """Run the encounter through the closed loop and score it.
+
+    The values are those of :func:`fewbeam.scenario._metrics.run_metrics`, plus:
+
+    - ``straight_path_clearance_m``: the hull's clearance to the obstacle had the vehicle
+      held its track (≤ 0: it would have collided without avoiding);
+    - ``obstacle_clearance_m`` / ``collided_with_obstacle``: clearance to the obstacle alone
+      (the other targets are clutter);
+    - ``unnecessary_manoeuvre``: the avoider took control (and the helm obeyed) although the
+      straight path would have missed the obstacle.
+    """
+    from fewbeam.scenario._metrics import run_metrics
+    from fewbeam.scenario._runner import run_closed_loop
+
+    setup = build_setup(campaign, spec)
+    straight = straight_path_clearance_m(setup)
+    record = run_closed_loop(setup)
+    m = run_metrics(record)
+    obstacle = float(np.min(record.target_clearance_m[:, 0]))
+    took_over = int(m["takeover_count"]) > 0
+    return {
+        "collided": bool(m["collided"]),
+        "collided_with_obstacle": obstacle <= 0.0,
+        "min_clearance_m": m["min_clearance_m"],
+        "obstacle_clearance_m": obstacle,
+        "first_takeover_range_m": m["first_takeover_range_m"],
+        "first_takeover_time_s": m["first_takeover_time_s"],
+        "takeover_fraction": m["takeover_fraction"],
+        "takeover_count": int(m["takeover_count"]),
+        "false_alarm_count": int(m["false_alarm_count"]),
+        "false_alarm_rate_per_min": m["false_alarm_rate_per_min"],
+        "unnecessary_manoeuvre": bool(campaign.campaign.avoidance and took_over and straight > 0),
+        "path_deviation_mean_m": m["path_deviation_mean_m"],
+        "path_deviation_max_m": m["path_deviation_max_m"],
+        "mission_completed": bool(m["mission_completed"]),
+        "completion_time_s": m["completion_time_s"],
+        "duration_s": m["duration_s"],
+        "n_pings": int(m["n_pings"]),
+        "straight_path_clearance_m": straight,
+    }
+
+
+def _spec_columns(campaign: Campaign, spec: RunSpec, fingerprint: str) -> dict[str, Any]:
+    f, e = spec.factors, spec.encounter
+    return {
+        "run_id": spec.run_id,
+        "index": spec.index,
+        "cell": spec.cell,
+        "cell_id": f"c{spec.cell:04d}",
+        "encounter": spec.encounter_index,
+        "campaign": campaign.campaign.name,
+        "fingerprint": fingerprint,
+        "master_seed": spec.master_seed,
+        "draw_key": ",".join(str(k) for k in spec.draw_key),
+        "spawn_key": spec.index,
+        "run_seed": spec.run_seed,
+        "layout": str(f["layout"]),
+        "frequency_hz": float(f["frequency_hz"]),
+        "speed_mps": float(f["speed_mps"]),
+        "water_temperature_c": float(f["water_temperature_c"]),
+        "sensitivity_db": float(f["sensitivity_db"]),
+        "c_d": float(f["c_d"]),
+        "waypoint_cost_c": float(f["waypoint_cost_c"]),
+        "risk_tolerance": float(f["risk_tolerance"]),
+        "target_kind": str(f["target_kind"]),
+        "target_size_m": float(f["target_size_m"]),
+        "target_ts_db": _finite(f["target_ts_db"]),
+        "on_track_fraction": float(f["on_track_fraction"]),
+        "boats": bool(f["boats"]),
+        "avoidance": campaign.campaign.avoidance,
+        "obstacle_range_m": e.range_m,
+        "obstacle_lateral_m": e.lateral_m,
+        "obstacle_vertical_m": e.vertical_m,
+        "obstacle_on_track": e.on_track,
+        "n_clutter": len(e.clutter_ned_m),
+    }
+
+
+def execute_run(
+    campaign: Campaign,
+    index: int,
+    fingerprint: str,
+    run_function: RunFunction | None = None,
+) -> dict[str, Any]:
+    """The full results row of run ``index`` (see :data:`~fewbeam.campaign._store.SCHEMA`).
+
+    An exception from the run function is caught and recorded in the row
+    (``status = "error"``, ``error`` = type, message and the innermost frame); a
+    ``KeyboardInterrupt`` or ``SystemExit`` is not caught.
+    """
+    from fewbeam import __version__
+
+    spec = run_spec(campaign, index)
+    row: dict[str, Any] = {k: None for k in _METRICS}
+    row.update(_spec_columns(campaign, spec, fingerprint))
+    func = closed_loop_run if run_function is None else run_function
+    t0 = time.perf_counter()
+    try:
+        values = dict(func(campaign, spec))
+        unknown = sorted(set(values) - set(_METRICS))
+        if unknown:
+            raise KeyError(f"run function returned unknown columns {unknown}")
+        for key, value in values.items():
+            row[key] = value
+        row["status"], row["error"] = "ok", None
+    except Exception as exc:
+        frames = traceback.extract_tb(exc.__traceback__)
+        where = f" [{frames[-1].filename.rsplit('/', 1)[-1]}:{frames[-1].lineno}]" if frames else ""
+        row["status"] = "error"
+        row["error"] = f"{type(exc).__name__}: {exc}{where}"
+    row["wall_time_s"] = time.perf_counter() - t0
+    row["fewbeam_version"] = __version__
+    for key in ("min_clearance_m", "obstacle_clearance_m", "straight_path_clearance_m"):
+        row[key] = _finite(row[key])
+    return row
