@@ -90,6 +90,11 @@ def _rate(k: int, n: int) -> dict[str, Any]:
     return {"n": n, "count": k, "rate": _num(k / n) if n else None, "ci95": [_num(lo), _num(hi)]}
 
 
+def _mean(x: npt.NDArray[np.float64]) -> float | None:
+    x = x[np.isfinite(x)]
+    return _num(float(x.mean())) if x.size else None
+
+
 def _quantiles(x: npt.NDArray[np.float64]) -> dict[str, float | None]:
     x = x[np.isfinite(x)]
     names = ("q10", "q25", "q50", "q75", "q90")
@@ -128,11 +133,11 @@ def _stats(table: pa.Table) -> dict[str, Any]:
         ),
         "detection_when_on_track": _rate(int(detected.sum()), int(on_track.sum())),
         "detection_range_m": _quantiles(detect[on_track]),
-        "false_alarm_rate_per_min": _num(float(np.nanmean(fa_rate))) if n else None,
-        "false_alarm_count": int(np.nansum(fa_count)) if n else 0,
-        "path_deviation_mean_m": _num(float(np.nanmean(dev))) if n else None,
+        "false_alarm_rate_per_min": _mean(fa_rate),
+        "false_alarm_count": int(fa_count[np.isfinite(fa_count)].sum()),
+        "path_deviation_mean_m": _mean(dev),
         "obstacle_clearance_m": _quantiles(clear),
-        "wall_time_mean_s": _num(float(np.nanmean(wall))) if n else None,
+        "wall_time_mean_s": _mean(wall),
     }
 
 

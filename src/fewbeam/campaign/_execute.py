@@ -29,12 +29,12 @@ from typing import Any
 
 from fewbeam.campaign._config import Campaign
 from fewbeam.campaign._load import campaign_fingerprint, load_campaign
-from fewbeam.campaign._plan import parse_run_id, run_id
+from fewbeam.campaign._plan import cell_values, parse_run_id, run_id
 from fewbeam.campaign._run import RunFunction, execute_run
 from fewbeam.campaign._store import compact, done_run_ids, prepare_out_dir, write_run_row
-from fewbeam.errors import CampaignError, InputError
+from fewbeam.errors import CampaignError, ConfigError, FewbeamError, InputError
 
-__all__ = ["CampaignProgress", "CampaignResult", "run_campaign", "run_one"]
+__all__ = ["CampaignProgress", "CampaignResult", "preflight", "run_campaign", "run_one"]
 
 
 @dataclass(frozen=True)
@@ -179,6 +179,36 @@ class _Tracker:
         self.done += 1
         self.failed += row["status"] != "ok"
         self.report()
+
+
+def preflight(campaign: Campaign, max_cells: int = 64) -> None:
+    """Build the first run of each cell (up to ``max_cells``) with its avoider, or raise.
+
+    A setting that no run can use (a horizon beyond the sonar's range, say) is a
+    configuration error of the campaign, reported before any run starts rather than as
+    thousands of identical error rows.
+
+    Raises
+    ------
+    ConfigError
+        Naming the campaign file, the cell and what was wrong.
+    """
+    from fewbeam.avoider import Avoider
+    from fewbeam.campaign._load import campaign_source
+    from fewbeam.campaign._plan import build_setup, run_spec
+
+    n_enc = campaign.campaign.encounters_per_cell
+    for cell in range(min(campaign.n_cells, max_cells)):
+        spec = run_spec(campaign, cell * n_enc)
+        try:
+            setup = build_setup(campaign, spec)
+            Avoider(setup.geometry, setup.avoider)
+        except FewbeamError as exc:
+            where = ", ".join(f"{k}={v}" for k, v in cell_values(campaign, cell).items())
+            raise ConfigError(
+                f"cell {cell} ({where or 'base'}): no run can start: {exc}",
+                source=campaign_source(campaign),
+            ) from None
 
 
 def _serial(
@@ -346,7 +376,8 @@ def run_campaign(
     Raises
     ------
     ConfigError
-        The campaign file is invalid.
+        The campaign file is invalid, or no run of some cell can start
+        (:func:`preflight`, with the default run function).
     InputError
         Both ``workers`` and ``scheduler`` given, or ``workers < 0``.
     CampaignError
@@ -362,6 +393,8 @@ def run_campaign(
         raise InputError(f"workers: expected an integer >= 0 (got {workers!r})")
     out = Path(out_dir)
     fingerprint = campaign_fingerprint(c)
+    if run_function is None:
+        preflight(c)
     prepare_out_dir(c, out)
     t0 = time.perf_counter()
     total = c.n_runs

@@ -35,6 +35,7 @@ from fewbeam.scenario._runner import RunSetup
 from fewbeam.vehicle import AvoidanceHelm, Setpoints, VehicleState
 
 __all__ = [
+    "ACCEPTANCE_RADIUS_M",
     "Encounter",
     "PassiveHelm",
     "RunSpec",
@@ -46,6 +47,11 @@ __all__ = [
     "scenario_table",
     "straight_path_clearance_m",
 ]
+
+
+#: Acceptance radius of the transect's last waypoint (m). The waypoint is put this far
+#: beyond ``run_past_m``, so a run ends once the vehicle is ``run_past_m`` past the obstacle.
+ACCEPTANCE_RADIUS_M = 2.0
 
 
 def run_id(cell: int, encounter: int) -> str:
@@ -230,7 +236,7 @@ def _encounter(campaign: Campaign, factors: dict[str, Any], rng: np.random.Gener
 def _duration_s(campaign: Campaign, factors: dict[str, Any], range_m: float) -> float:
     """Run length: to ``run_past_m`` beyond the obstacle plus 50 %, capped by the base."""
     speed = float(factors["speed_mps"])
-    natural = 1.5 * (range_m + campaign.encounter.run_past_m) / speed + 5.0
+    natural = 1.5 * (range_m + campaign.encounter.run_past_m + ACCEPTANCE_RADIUS_M) / speed + 5.0
     return min(campaign.base.duration_s, natural)
 
 
@@ -282,7 +288,7 @@ def scenario_table(campaign: Campaign, spec: RunSpec) -> dict[str, Any]:
     """The scenario file (as a table) that a run is: validated by the scenario loader."""
     f, enc, b, e = spec.factors, spec.encounter, campaign.base, campaign.encounter
     speed, depth = float(f["speed_mps"]), b.depth_m
-    end = enc.range_m + e.run_past_m
+    end = enc.range_m + e.run_past_m + ACCEPTANCE_RADIUS_M
     targets = [_obstacle_table(spec, campaign)]
     targets += [
         {
@@ -342,6 +348,7 @@ def scenario_table(campaign: Campaign, spec: RunSpec) -> dict[str, Any]:
             "kind": "waypoints",
             "waypoints_ned_m": [[0.0, 0.0, depth], [end, 0.0, depth]],
             "speed_mps": speed,
+            "acceptance_radius_m": ACCEPTANCE_RADIUS_M,
         },
         "metrics": {"corridor_half_width_m": b.corridor_half_width_m},
     }

@@ -77,7 +77,8 @@ def plot_collision_rates(summary: Mapping[str, Any], *, title: str | None = None
     ax.set_ylabel("collision rate")
     ax.set_ylim(bottom=0.0)
     ax.grid(axis="y", alpha=0.3)
-    ax.legend(fontsize="small")
+    if ax.get_legend_handles_labels()[0]:
+        ax.legend(fontsize="small")
     ax.set_title(title or f"{summary['campaign']}: collisions (Wilson 95 %)")
     fig.tight_layout()
     out: Figure = fig
@@ -139,7 +140,8 @@ def plot_tradeoff(summary: Mapping[str, Any]) -> Figure:
     ax.set_ylabel("collision rate")
     ax.set_ylim(bottom=0.0)
     ax.grid(alpha=0.3)
-    ax.legend(fontsize="small")
+    if ax.get_legend_handles_labels()[0]:
+        ax.legend(fontsize="small")
     ax.set_title(f"{summary['campaign']}: collisions vs false alarms (sensitivity Δ)")
     fig.tight_layout()
     out: Figure = fig
