@@ -170,7 +170,7 @@ def plot_replay_echogram(
         cax.tick_params(labelbottom=k == len(rows) - 1)
     fig.axes[-1].set_xlabel("time (s)")
     handles = [Patch(color=ACTION_STYLE[n][1], label=n) for n in names]
-    fig.legend(handles=handles, loc="lower center", ncol=len(names), frameon=False, fontsize=8)
+    fig.legend(handles=handles, loc="upper right", ncol=len(names), frameon=False, fontsize=8)
     fig.suptitle(title or f"beam {g.beam_names[row]} and the commands of each setting")
     return fig  # type: ignore[no-any-return]
 

@@ -146,6 +146,7 @@ def replay_command(
     *,
     boat_noise_rejection: bool = False,
     adaptive_sensitivity: bool = False,
+    figures: bool = True,
     progress: Progress | None = None,
 ) -> dict[str, Any]:
     """What ``fewbeam replay`` runs: the sensitivities, and the "beyond the paper" variants.
@@ -168,6 +169,8 @@ def replay_command(
         Output directory.
     boat_noise_rejection, adaptive_sensitivity
         Add the variants described above.
+    figures
+        Write the figures.
     progress
         As :func:`replay_log`.
 
@@ -190,4 +193,6 @@ def replay_command(
                 + (", " + ", ".join(f"{k}={v}" for k, v in overrides.items()) if overrides else ""),
             )
         )
-    return replay(path, sens, overrides, out_dir, extra_settings=extra, progress=progress)
+    return replay(
+        path, sens, overrides, out_dir, extra_settings=extra, figures=figures, progress=progress
+    )

@@ -1,0 +1,191 @@
+"""Replay from files: a bag replays like the log it was exported from; the summary's keys;
+the figures; the settings and overrides; the documented errors."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+from replay_fixtures import synthetic_log
+
+from fewbeam import AvoiderConfig
+from fewbeam.errors import ConfigError, InputError
+from fewbeam.io import RunLog, export_bag, write_run_log
+from fewbeam.replay import (
+    ReplaySetting,
+    avoider_config,
+    config_from_settings_json,
+    load_recording,
+    parse_sets,
+    replay,
+    replay_command,
+    replay_log,
+)
+from fewbeam.replay._core import config_json
+
+pytestmark = pytest.mark.tools
+
+ENTRY_KEYS = {
+    "label",
+    "sensitivity_db",
+    "settings",
+    "recorded",
+    "first_takeover_time_s",
+    "first_takeover_range_m",
+    "takeover_fraction",
+    "takeover_count",
+    "false_alarm_count",
+    "false_alarm_rate",
+    "false_alarm_times_s",
+    "command_changes",
+    "action_counts",
+    "detection",
+    "first_detection_time_s",
+    "first_detection_range_m",
+    "adaptive_sensitivity",
+    "boat_noise_rejection",
+}
+
+
+@pytest.fixture(scope="module")
+def short_log() -> RunLog:
+    """The approach only, from 30 m (the target 30 m ahead, passed at 20 s)."""
+    log = synthetic_log(seed=5, duration_s=30.0, noise=False)
+    return log
+
+
+@pytest.mark.parametrize("storage", ["sqlite3", "mcap"])
+def test_a_bag_replays_like_the_log_it_came_from(
+    short_log: RunLog, tmp_path: Path, storage: str
+) -> None:
+    cut = synthetic_log(seed=5, duration_s=8.0)
+    bag = export_bag(cut, tmp_path / "bag", storage)  # type: ignore[arg-type]
+    from_bag = load_recording(bag)
+    settings = [ReplaySetting(4.0), ReplaySetting(10.0, {"boat_noise_rejection": True})]
+    a = replay_log(cut, settings)
+    b = replay_log(from_bag, settings)
+    for ra, rb in zip(a.results, b.results, strict=True):
+        assert ra.avoidance.action == rb.avoidance.action
+        np.testing.assert_array_equal(ra.avoidance.takeover, rb.avoidance.takeover)
+        # Times and navigation pass through integer nanoseconds and a quaternion: the
+        # same decisions, risks equal to rounding.
+        np.testing.assert_allclose(
+            ra.avoidance.collision_probability, rb.avoidance.collision_probability, rtol=1e-9
+        )
+        np.testing.assert_array_equal(ra.avoidance.health, rb.avoidance.health)
+
+
+def test_replay_writes_the_summary_and_figures(tmp_path: Path) -> None:
+    log = synthetic_log(seed=5, duration_s=30.0)
+    src = write_run_log(tmp_path / "run.nc", log)
+    out = tmp_path / "out"
+    summary = replay(src, (4.0, 10.0), ["decision.risk_tolerance=0.2"], out)
+    on_disk = json.loads((out / "summary.json").read_text())
+    assert on_disk == json.loads(json.dumps(summary))
+    assert summary["has_truth"] is True
+    assert summary["n_pings"] == log.n_pings
+    entries = summary["entries"]
+    assert next(e["label"] for e in entries) == "recorded run"
+    assert [e["sensitivity_db"] for e in entries] == [7.0, 4.0, 10.0]
+    for e in entries:
+        assert set(e) >= ENTRY_KEYS
+    assert entries[1]["settings"] == {"decision.risk_tolerance": 0.2}
+    assert set(entries[1]["detection"]) == set(log.geometry.beam_names)
+    assert entries[1]["first_takeover_range_m"] is not None
+    expected = {
+        "replay_paths.png",
+        "replay_echogram.png",
+        "replay_echogram_closeup.png",
+        "replay_maps.png",
+        "polar_map_0.png",
+        "polar_map_1.png",
+        "replay_detection.png",
+    }
+    assert set(summary["figures"]) == expected
+    for name in expected:
+        data = (out / name).read_bytes()
+        assert data[:8] == b"\x89PNG\r\n\x1a\n"
+        assert len(data) > 10_000
+    assert not list(out.glob(".*.tmp"))  # written atomically: no temporary left
+
+
+def test_a_log_without_truth_has_null_truth_metrics(tmp_path: Path) -> None:
+    cut = synthetic_log(seed=5, duration_s=25.0)
+    bag = export_bag(cut, tmp_path / "bag", "mcap")
+    summary = replay(bag, (4.0,), (), tmp_path / "out")
+    assert summary["has_truth"] is False
+    entry = summary["entries"][-1]
+    for key in ("first_takeover_range_m", "false_alarm_rate", "detection"):
+        assert entry[key] is None
+    assert "replay_detection.png" not in summary["figures"]
+    assert "replay_paths.png" in summary["figures"]
+
+
+def test_replay_command_adds_the_beyond_the_paper_variants(tmp_path: Path) -> None:
+    src = write_run_log(tmp_path / "run.nc", synthetic_log(seed=5, duration_s=3.0))
+    summary = replay_command(
+        src, [4.0, 7.0], [], tmp_path / "out", boat_noise_rejection=True,
+        adaptive_sensitivity=True, figures=False,
+    )  # fmt: skip
+    labels = [e["label"] for e in summary["entries"]]
+    assert labels == [
+        "recorded run",
+        "4 dB",
+        "7 dB",
+        "4 dB, boat_noise_rejection=true",
+        "7 dB, boat_noise_rejection=true",
+        "adaptive",
+    ]
+    assert [e["boat_noise_rejection"] for e in summary["entries"][1:]] == [
+        False,
+        False,
+        True,
+        True,
+        False,
+    ]
+    assert summary["entries"][-1]["adaptive_sensitivity"] is True
+
+
+# ------------------------------------------------------------------------ settings
+def test_settings_json_round_trips_to_the_config() -> None:
+    cfg = AvoiderConfig(boat_noise_rejection=True).replace(
+        **{"measurement.sensitivity_db": 4.0, "decision.actions": ("straight", "left", "right")}
+    )
+    assert config_from_settings_json(config_json(cfg)) == cfg
+    # Unknown keys from another producer are ignored; missing ones take the defaults.
+    assert config_from_settings_json('{"future_key": 1}') == AvoiderConfig()
+
+
+def test_overrides_reach_any_depth_and_take_toml_values() -> None:
+    sets = parse_sets(["avoider.decision.trajectory_model.turn_rate_std_rps=0.05", "prior=1e-5"])
+    cfg = avoider_config(AvoiderConfig(), ReplaySetting(10.0, sets))
+    assert cfg.decision.trajectory_model.turn_rate_std_rps == 0.05
+    assert cfg.prior == 1e-5
+    assert cfg.measurement.sensitivity_db == 10.0
+
+
+def test_an_unknown_override_names_the_key() -> None:
+    with pytest.raises(ConfigError, match=r"decision\.risk_tolerence"):
+        avoider_config(AvoiderConfig(), ReplaySetting(4.0, {"decision.risk_tolerence": 0.2}))
+
+
+def test_an_invalid_override_value_is_a_config_error() -> None:
+    with pytest.raises(ConfigError, match="prior"):
+        avoider_config(AvoiderConfig(), ReplaySetting(4.0, {"prior": 2.0}))
+
+
+def test_a_negative_sensitivity_is_rejected() -> None:
+    with pytest.raises(ConfigError, match="sensitivity_db"):
+        ReplaySetting(-1.0)
+
+
+def test_replay_log_needs_a_setting(short_log: RunLog) -> None:
+    with pytest.raises(InputError, match="at least one setting"):
+        replay_log(short_log, [])
+
+
+def test_a_missing_recording_is_an_input_error(tmp_path: Path) -> None:
+    with pytest.raises(InputError, match="no such run log or bag"):
+        load_recording(tmp_path / "nothing.nc")
