@@ -774,6 +774,8 @@ class _Step:
                 "waypoint ignored (needs a Waypoint and a navigation heading)",
             )
             return None
-        dyaw = (wp.heading_rad - nav.heading_rad + math.pi) % (2 * math.pi) - math.pi
+        # Reduce each angle first: the difference of two huge finite headings can overflow.
+        two_pi = 2 * math.pi
+        dyaw = (wp.heading_rad % two_pi - nav.heading_rad % two_pi + math.pi) % two_pi - math.pi
         dpitch = wp.pitch_rad - (nav.pitch_rad or 0.0)
         return dyaw, max(-math.pi / 2, min(math.pi / 2, dpitch))

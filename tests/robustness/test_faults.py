@@ -535,3 +535,13 @@ def test_horizon_beyond_the_map_is_rejected_at_construction() -> None:
 def test_avoider_rejects_a_bad_geometry(bad: object) -> None:
     with pytest.raises(ConfigError, match="geometry must be a SonarGeometry"):
         Avoider(bad)  # type: ignore[arg-type]
+
+
+def test_huge_finite_headings_do_not_overflow_the_waypoint() -> None:
+    """Regression (found by the 10,000-example fuzz run): 1e308 - (-1e308) is inf."""
+    av, rng, t = warm()
+    d = check(
+        av,
+        av.step(Ping(t + DT, levels(rng)), nav(t + DT, heading_rad=-1e308), Waypoint(1e308)),
+    )
+    assert not has(d, HealthFlag.WAYPOINT_UNUSABLE)
