@@ -1,4 +1,9 @@
-"""Run functions and small campaigns for the campaign tests (picklable by value)."""
+"""Run functions and small campaigns for the campaign tests.
+
+Dask pickles functions by reference: local workers find this module because
+multiprocessing hands them the parent's ``sys.path``; separately started schedulers and
+workers are given it in ``PYTHONPATH`` (see ``test_campaign_faults``).
+"""
 
 from __future__ import annotations
 
@@ -8,7 +13,6 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-import cloudpickle
 import numpy as np
 import pyarrow as pa
 
@@ -67,7 +71,7 @@ def toy_run(campaign: Campaign, spec: RunSpec) -> dict[str, Any]:
 
 
 def slow_toy_run(campaign: Campaign, spec: RunSpec) -> dict[str, Any]:
-    time.sleep(0.15)
+    time.sleep(0.1)
     return toy_run(campaign, spec)
 
 
@@ -114,6 +118,3 @@ class DieOnce:
 
 def rows_without_wall_time(table: pa.Table) -> list[dict[str, Any]]:
     return table.drop(["wall_time_s"]).to_pylist()
-
-
-cloudpickle.register_pickle_by_value(__import__(__name__))

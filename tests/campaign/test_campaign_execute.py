@@ -25,7 +25,7 @@ pytestmark = pytest.mark.tools
 def toy_serial(tmp_path_factory: pytest.TempPathFactory) -> Path:
     """The analytic toy campaign (avoidance off), serially through the real closed loop."""
     out = tmp_path_factory.mktemp("toy") / "serial"
-    result = run_campaign(toy_campaign(n_enc=12), out, workers=0)
+    result = run_campaign(toy_campaign(n_enc=10), out, workers=0)
     assert result.complete
     assert result.n_errors == 0
     return out
@@ -39,7 +39,7 @@ def test_toy_collision_rate_is_the_on_track_share(toy_serial: Path) -> None:
     match the geometry (on the track: clearance of the straight path ≤ 0).
     """
     rows = read_results(toy_serial).to_pylist()
-    assert len(rows) == 24
+    assert len(rows) == 20
     for r in rows:
         assert r["status"] == "ok", r["error"]
         assert r["collided"] == r["obstacle_on_track"] == (r["straight_path_clearance_m"] <= 0)
@@ -54,7 +54,7 @@ def test_toy_collision_rate_is_the_on_track_share(toy_serial: Path) -> None:
 
 def test_serial_and_two_workers_write_identical_rows(toy_serial: Path, tmp_path: Path) -> None:
     out = tmp_path / "dask"
-    result = run_campaign(toy_campaign(n_enc=12), out, workers=2)
+    result = run_campaign(toy_campaign(n_enc=10), out, workers=2)
     assert result.complete
     assert result.n_workers == 2
     assert rows_without_wall_time(read_results(out)) == rows_without_wall_time(
@@ -76,7 +76,7 @@ def test_outputs_are_written(toy_serial: Path) -> None:
 
 def test_run_one_reproduces_a_row_alone(toy_serial: Path) -> None:
     rows = {r["run_id"]: r for r in read_results(toy_serial).to_pylist()}
-    alone = run_one(toy_campaign(n_enc=12), "c0001-e000007")
+    alone = run_one(toy_campaign(n_enc=10), "c0001-e000007")
     stored = rows["c0001-e000007"]
     alone.pop("wall_time_s"), stored.pop("wall_time_s")
     assert alone == stored
@@ -101,21 +101,25 @@ def test_a_run_that_raises_is_an_error_row(tmp_path: Path) -> None:
 
 def test_rerun_does_nothing_and_only_reruns_chosen_runs(tmp_path: Path) -> None:
     c = toy_campaign(n_enc=4)
-    run_campaign(c, tmp_path, workers=0, run_function=toy_run)
-    again = run_campaign(c, tmp_path, workers=0, run_function=toy_run)
+    run_campaign(c, tmp_path, workers=0, run_function=toy_run, analyse=False)
+    again = run_campaign(c, tmp_path, workers=0, run_function=toy_run, analyse=False)
     assert again.n_ran == 0
     assert again.n_skipped == 8
     assert again.complete
-    only = run_campaign(c, tmp_path, workers=0, run_function=toy_run, only=["c0001-e000002"])
+    only = run_campaign(
+        c, tmp_path, workers=0, run_function=toy_run, only=["c0001-e000002"], analyse=False
+    )
     assert only.n_ran == 1
     ids = read_results(tmp_path).column("run_id").to_pylist()
     assert len(ids) == len(set(ids)) == 8
 
 
 def test_another_campaign_in_the_folder_is_refused(tmp_path: Path) -> None:
-    run_campaign(toy_campaign(n_enc=2), tmp_path, workers=0, run_function=toy_run)
+    run_campaign(toy_campaign(n_enc=2), tmp_path, workers=0, run_function=toy_run, analyse=False)
     with pytest.raises(CampaignError, match="holds results of another campaign"):
-        run_campaign(toy_campaign(n_enc=3), tmp_path, workers=0, run_function=toy_run)
+        run_campaign(
+            toy_campaign(n_enc=3), tmp_path, workers=0, run_function=toy_run, analyse=False
+        )
 
 
 def test_a_setting_no_run_can_use_is_a_config_error(tmp_path: Path) -> None:

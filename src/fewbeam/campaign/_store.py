@@ -192,7 +192,7 @@ def compact(out_dir: Path, fingerprint: str) -> pa.Table:
         if rid not in seen:
             seen.add(rid)
             keep.append(i)
-    table = table.take(keep)
+    table = table.take(pa.array(keep, type=pa.int64()))
     table = table.take(pc.sort_indices(table, [("index", "ascending")]))
     with atomic_path(results) as tmp:
         pq.write_table(table, tmp)
