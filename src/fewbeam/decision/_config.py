@@ -44,6 +44,14 @@ class DecisionConfig:
         of the paper's false-alarm offset; 0 reproduces the paper).
     risk_tolerance
         The avoider takes control when ``P(collision | straight)`` exceeds it, in (0, 1).
+    tie_tolerance
+        Actions whose expected losses differ by at most ``tie_tolerance · C1`` are tied
+        (>= 0; default 1e-3, a collision-probability difference a hundred times below the
+        risk tolerance, within the noise of a map at its floor). Among tied actions the one
+        whose trajectories end pointing most directly away from the map's evidence is
+        chosen: when the risk model cannot tell two manoeuvres apart (an obstacle ahead and
+        to starboard, both turns still clear of it within the horizon), the avoider turns
+        away from what the sonar sees. 0 keeps the plain argmin.
     hold_min_decisions
         Hysteresis: once it has taken control, the avoider keeps it for at least this many
         decisions and holds its action meanwhile unless that action's own risk exceeds
@@ -84,6 +92,7 @@ class DecisionConfig:
     collision_cost_c1: float = 100.0
     manoeuvre_cost_cm: float = 0.0
     risk_tolerance: float = 0.1
+    tie_tolerance: float = 1e-3
     hold_min_decisions: int = 0
     release_factor: float = 1.0
     trajectory_model: TrajectoryModel = field(default_factory=TrajectoryModel)
@@ -114,6 +123,7 @@ class DecisionConfig:
             ("waypoint_cost_c", 0.0, False),
             ("collision_cost_c1", 0.0, False),
             ("manoeuvre_cost_cm", 0.0, False),
+            ("tie_tolerance", 0.0, False),
             ("max_speed_mps", 0.0, True),
             ("speed_step_mps", 0.0, True),
         ):

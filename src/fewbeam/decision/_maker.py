@@ -11,6 +11,9 @@ Path Planning; fewbeam's range index ``i`` is 0-based, the paper's ``i - 1``)::
     L(a^k, H0)   = C0^k - C0^0 + C_m,    L(a^k, H1) = C0^k - C0^0 + C_m + C1   (k != 0)
     R_k          = L(a^k, H0)(1 - P_k) + L(a^k, H1) P_k = L(a^k, H0) + C1 P_k
     a*           = argmin_k R_k
+    ties         R_k <= min R + tie_tolerance · C1: the tied action whose final forward
+                 vectors point most directly away from the evidence e = Σ_c w_i p_c u_c
+                 (u_c the unit vector of cell c's centre direction) is chosen
 
 ``log(1 - P(x))`` for every trajectory is one sparse product ``A @ log1p(-w p)`` with
 ``A`` the 0/1 trajectory-by-cell swept indicator, cached per quantised speed.
@@ -172,6 +175,7 @@ class DecisionMaker:
         self._cache: OrderedDict[int, _Operator] = OrderedDict()
         self._held: str | None = None
         self._held_count = 0
+        self._direction_cache: dict[int, npt.NDArray[np.float64]] = {}
 
     # ------------------------------------------------------------ properties
     @property
@@ -366,7 +370,7 @@ class DecisionMaker:
         loss_h0 = c0 - c0[i0] + cfg.manoeuvre_cost_cm
         loss_h0[i0] = c0[i0]
         risk = loss_h0 + cfg.collision_cost_c1 * p_act
-        best = self._actions[int(np.argmin(risk))]
+        best = self._actions[self._best(risk, op.trajectories, probabilities)]
         p_by = dict(zip(self._actions, p_act.tolist(), strict=True))
         takeover, action = self._takeover(p_by, best)
         return DecisionResult(
@@ -377,6 +381,49 @@ class DecisionMaker:
             expected_loss=MappingProxyType(dict(zip(self._actions, risk.tolist(), strict=True))),
             waypoint_cost=MappingProxyType(dict(zip(self._actions, c0.tolist(), strict=True))),
         )
+
+    def _best(
+        self,
+        risk: npt.NDArray[np.float64],
+        trajectories: TrajectorySet,
+        probabilities: Sequence[npt.ArrayLike],
+    ) -> int:
+        """Index of the action of least expected loss, ties broken away from the evidence."""
+        i_best = int(np.argmin(risk))
+        tol = self._config.tie_tolerance * self._config.collision_cost_c1
+        tied = np.flatnonzero(risk <= risk[i_best] + tol)
+        if tol <= 0.0 or len(tied) < 2:
+            return i_best
+        evidence = np.zeros(3)
+        for grid, p, w in zip(self._grids, probabilities, self._weights, strict=True):
+            weighted = np.asarray(w).reshape(-1) * np.asarray(p, dtype=np.float64).reshape(-1)
+            evidence += self._directions(grid).T @ weighted
+        if not np.any(evidence[1:]):
+            return i_best
+        yaw, pitch = trajectories.final_yaw_rad[tied], trajectories.final_pitch_rad[tied]
+        # Final forward vectors (body frame, y starboard, z up here) against the evidence.
+        toward = (np.cos(pitch) * np.sin(yaw) * evidence[1] + np.sin(pitch) * evidence[2]).mean(
+            axis=1
+        )
+        return int(tied[int(np.argmin(toward))])
+
+    def _directions(self, grid: PolarGrid) -> npt.NDArray[np.float64]:
+        """Unit vectors (forward, starboard, up) of every cell's centre, ``(n_cells, 3)``."""
+        cached = self._direction_cache.get(id(grid))
+        if cached is None:
+            a = grid.azimuth_centres_rad[:, None, None]
+            e = grid.elevation_centres_rad[None, :, None]
+            ones = np.ones(grid.shape)
+            cached = np.stack(
+                [
+                    (np.cos(e) * np.cos(a) * ones).reshape(-1),
+                    (np.cos(e) * np.sin(a) * ones).reshape(-1),
+                    (np.sin(e) * ones).reshape(-1),
+                ],
+                axis=1,
+            )
+            self._direction_cache[id(grid)] = cached
+        return cached
 
     # ----------------------------------------------------------- hysteresis
     def _takeover(self, p: Mapping[str, float], best: str) -> tuple[bool, str]:

@@ -35,10 +35,17 @@ class MotionConfig:
     ----------
     displacement_step_m
         Lattice step of the translation cache (m). A sampled displacement ``d = v tau`` is
-        rounded to the nearest lattice point per axis, so the displacement actually
-        applied is off by at most ``step / 2`` per axis; 5 mm is 2 % of the prototype's
-        22.8 cm bin and 0.05 m/s of velocity at a 0.1 s ping interval (see
-        ``docs/theory-map-motion.md`` for the measured effect).
+        interpolated linearly between the operators of its lattice cell's corners, so the
+        operators needed are bounded by the lattice region the motion visits; 1 cm is 4 %
+        of the prototype's 22.8 cm bin, and the interpolation error on a propagated step
+        field is below 1e-3 (see ``docs/theory-map-motion.md`` for the measurements).
+    collapse_spread_m
+        A translation component whose samples span less than this over one interval is
+        propagated at its mean (m, >= 0; default 2 cm, under a tenth of the prototype's
+        bin). Navigated sway, heave and surge noise (0.05 m/s) spread a cell's content by
+        less than that per ping, and the random walk it leaves out, about
+        ``σ τ sqrt(n)``, stays near 5 cm after 10 s; keeping it would make every ping's
+        noisy navigation a new set of operators. 0 keeps every spread.
     quadrature_points
         Angular quadrature nodes per destination cell, ``(azimuth, elevation)``: equal-weight
         midpoints in azimuth and in sin(elevation), i.e. equal volume. The range direction is
@@ -78,7 +85,8 @@ class MotionConfig:
     0.01
     """
 
-    displacement_step_m: float = 0.005
+    displacement_step_m: float = 0.01
+    collapse_spread_m: float = 0.02
     quadrature_points: tuple[int, int] = (4, 4)
     combine: CombineRule = "sum"
     cache_size: int = 128
@@ -93,6 +101,13 @@ class MotionConfig:
 
     def __post_init__(self) -> None:
         _positive("displacement_step_m", self.displacement_step_m)
+        c = self.collapse_spread_m
+        if (
+            isinstance(c, bool)
+            or not isinstance(c, int | float)
+            or not (math.isfinite(c) and c >= 0)
+        ):
+            raise ConfigError(f"must be a finite number >= 0, got {c!r}", key="collapse_spread_m")
         qp = self.quadrature_points
         if not isinstance(qp, tuple) or len(qp) != 2:
             raise ConfigError(

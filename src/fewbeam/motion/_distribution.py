@@ -12,6 +12,7 @@ a product only grows along the uncertain components.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 from functools import cached_property
@@ -27,6 +28,16 @@ from fewbeam.navigation import NavState
 __all__ = ["Marginal", "MotionDistribution", "motion_distribution_from_nav"]
 
 _COMPONENTS = ("surge", "sway", "heave", "yaw_rate", "pitch_rate")
+
+
+@functools.lru_cache(maxsize=16)
+def _gauss_hermite(n: int) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
+    """Probabilists' Gauss-Hermite nodes and normalised weights (cached: built per ping)."""
+    x, w = hermegauss(n)
+    x.flags.writeable = False
+    w = w / w.sum()
+    w.flags.writeable = False
+    return x, w
 
 
 def _real(name: str, value: object) -> float:
@@ -105,8 +116,8 @@ class Marginal:
             raise InputError(f"std must be >= 0, got {s!r}")
         if s == 0.0 or n == 1:
             return cls.fixed(m)
-        x, w = hermegauss(n)
-        return cls(m + s * x, w / w.sum())
+        x, w = _gauss_hermite(n)
+        return cls(m + s * x, w)
 
     @classmethod
     def uniform(cls, low: float, high: float, n_points: int = 3) -> Marginal:

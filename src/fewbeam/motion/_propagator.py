@@ -30,6 +30,12 @@ _AVERAGE_FROM = 4
 _OFFSET = 1 << 20
 
 
+#: The eight corners of a lattice cell, as 0/1 offsets per axis.
+_CORNERS = np.array([[i, j, k] for i in (0, 1) for j in (0, 1) for k in (0, 1)], dtype=np.int64)
+#: Corner weights below this are dropped (a displacement on a lattice point has one corner).
+_MIN_CORNER_WEIGHT = 1e-9
+
+
 class _LRU(Generic[K, V]):
     """A bounded least-recently-used dictionary."""
 
@@ -85,8 +91,9 @@ class Propagator:
     independent union ``1 - (1 - (1 - covered_i) prior) Π_m (1 - W_im(v) p_m)`` for each
     velocity sample ``v``, averaged over the samples.
 
-    Translation operators are cached per displacement rounded to the lattice
-    ``config.displacement_step_m`` (LRU, ``config.cache_size`` entries); for the sum rule
+    Translation operators are cached on the lattice ``config.displacement_step_m`` (LRU,
+    ``config.cache_size`` entries) and interpolated linearly between a cell's corners; small
+    spreads are collapsed to their mean (``config.collapse_spread_m``); for the sum rule
     the velocity-averaged operator is cached as well, built when the same set of more than
     four lattice displacements recurs on consecutive pings (a steady or unknown-navigation
     distribution), so a ping costs one sparse product when the
@@ -206,11 +213,44 @@ class Propagator:
 
     # ----------------------------------------------------------- translation
     def _merged_keys(self, distribution: MotionDistribution, tau_s: float) -> dict[Key3, float]:
-        d = distribution.translation_mps * tau_s
-        keys = np.rint(d / self._cfg.displacement_step_m).astype(np.int64) + _OFFSET
+        """Lattice displacements of the distribution's translation samples, with weights.
+
+        A component whose nodes span less than ``collapse_spread_m`` (and at least one
+        lattice step) over ``tau_s`` (for example the sway and heave of a navigated
+        vehicle, or a surge known to 0.05 m/s) is collapsed to its weighted mean before the
+        product of the marginals is formed: its spread is below the map's resolution, and
+        without the collapse the navigation noise of every ping would give new lattice keys
+        and force new operators (see :class:`MotionConfig`).
+        """
+        step = self._cfg.displacement_step_m
+        collapse = max(step, self._cfg.collapse_spread_m)
+        axes = []
+        for marginal in (distribution.surge, distribution.sway, distribution.heave):
+            nodes = marginal.nodes * tau_s
+            if float(nodes.max() - nodes.min()) < collapse:
+                axes.append((np.array([float(marginal.weights @ nodes)]), np.ones(1)))
+            else:
+                axes.append((nodes, marginal.weights))
+        (du, wu), (dv, wv), (dw, ww) = axes
+        d = np.stack(np.meshgrid(du, dv, dw, indexing="ij"), axis=-1).reshape(-1, 3)
+        weights_in = (wu[:, None, None] * wv[None, :, None] * ww[None, None, :]).reshape(-1)
+        # Linear interpolation between lattice operators: each sample's weight goes to the
+        # corners of its lattice cell, w * prod(frac or 1 - frac) (at most 8 corners).
+        pos = d / step
+        lo = np.floor(pos)
+        frac = pos - lo
+        corner_keys = []
+        corner_weights = []
+        for bits in _CORNERS:
+            w_corner = weights_in * np.prod(np.where(bits, frac, 1.0 - frac), axis=1)
+            keep = w_corner > _MIN_CORNER_WEIGHT
+            corner_keys.append(lo[keep].astype(np.int64) + bits)
+            corner_weights.append(w_corner[keep])
+        keys = np.concatenate(corner_keys) + _OFFSET
         code = (keys[:, 0] << 42) | (keys[:, 1] << 21) | keys[:, 2]
         uniq, inverse = np.unique(code, return_inverse=True)
-        weights = np.bincount(inverse.reshape(-1), weights=distribution.translation_weights)
+        weights = np.bincount(inverse.reshape(-1), weights=np.concatenate(corner_weights))
+        weights /= weights.sum()
         mask = (1 << 21) - 1
         return {
             (int(c >> 42) - _OFFSET, int((c >> 21) & mask) - _OFFSET, int(c & mask) - _OFFSET): w

@@ -148,12 +148,9 @@ def plot_map_slices(
     plt = _pyplot()
     from matplotlib.colors import LogNorm
 
-    try:
-        import cmocean
+    from fewbeam.plots._simulation import _cmocean
 
-        cmap = cmocean.cm.thermal
-    except ImportError:  # pragma: no cover - cmocean is in the tools extra
-        cmap = "magma"
+    cmap = _cmocean().cm.thermal
     by_kind = {g.kind: g for g in grids}
     if "3d" in occupancy:
         g3 = by_kind["3d"]

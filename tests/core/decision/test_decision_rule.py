@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -177,7 +178,8 @@ def test_probabilities_in_unit_interval_and_loss_formula(
         assert 0.0 <= c0[a] <= math.pi * cfg.waypoint_cost_c
         offset = c0[a] if a == "straight" else c0[a] - c0["straight"] + cfg.manoeuvre_cost_cm
         assert r[a] == pytest.approx(offset + cfg.collision_cost_c1 * p[a], abs=1e-12)
-    assert res.best_action == min(ACTIONS, key=lambda a: r[a])
+    # a* is the argmin of R, up to the documented tie tolerance.
+    assert r[res.best_action] <= min(r.values()) + cfg.tie_tolerance * cfg.collision_cost_c1
     if p["straight"] > cfg.risk_tolerance:
         assert res.takeover
         assert res.action == res.best_action
@@ -383,3 +385,28 @@ def test_zero_speed_scores_every_action_alike() -> None:
     assert r0.best_action == "straight"
     r1 = dm.choose(tuple(_random_maps("3d", 1)), 1.5)
     assert len(set(r1.collision_probability.values())) > 1
+
+
+@pytest.mark.parametrize("kind", KINDS)
+def test_without_tie_tolerance_best_is_the_plain_argmin(kind: str) -> None:
+    maps = _random_maps(kind, 11)
+    grids = paper_maker(kind).grids
+    cfg = dataclasses.replace(paper_maker(kind).config, tie_tolerance=0.0)
+    res = DecisionMaker(grids, cfg, np.random.default_rng(0)).choose(maps, 1.5, (0.3, 0.0))
+    r = res.expected_loss
+    assert res.best_action == min(ACTIONS, key=lambda a: r[a])
+
+
+@pytest.mark.parametrize("kind", KINDS)
+@pytest.mark.parametrize(("side", "away"), [("H+1", "left"), ("H-1", "right")])
+def test_tied_turns_turn_away_from_the_evidence(kind: str, side: str, away: str) -> None:
+    """Echoes far ahead in the centre and to one side: both turns miss them within the
+    horizon (a tie at the map's floor), and the avoider turns away from the side echo."""
+    maps = _maps(kind)
+    _put(maps, kind, "C", slice(84, 86), 0.9)
+    _put(maps, kind, side, slice(84, 86), 0.9)
+    res = _choose(kind, maps)
+    p = res.collision_probability
+    assert abs(p["left"] - p["right"]) < 1e-3  # the risk model cannot tell them apart
+    assert p["straight"] > max(p["left"], p["right"]) + 1e-2
+    assert res.best_action == away
