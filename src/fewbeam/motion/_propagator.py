@@ -250,7 +250,7 @@ class Propagator:
         code = (keys[:, 0] << 42) | (keys[:, 1] << 21) | keys[:, 2]
         uniq, inverse = np.unique(code, return_inverse=True)
         weights = np.bincount(inverse.reshape(-1), weights=np.concatenate(corner_weights))
-        weights /= weights.sum()
+        weights = weights / weights.sum()
         mask = (1 << 21) - 1
         return {
             (int(c >> 42) - _OFFSET, int((c >> 21) & mask) - _OFFSET, int(c & mask) - _OFFSET): w

@@ -7,16 +7,21 @@ atomically.
 """
 
 from fewbeam.plots._run import (
-    ACTION_STYLE,
     plot_map_slices,
     plot_path,
     plot_risk,
     run_figures,
     save_figure,
 )
+from fewbeam.plots._simulation import plot_echogram, plot_level_breakdown
+from fewbeam.plots._style import ACTION_STYLE, HELM_LABEL, action_colour
 
 __all__ = [
     "ACTION_STYLE",
+    "HELM_LABEL",
+    "action_colour",
+    "plot_echogram",
+    "plot_level_breakdown",
     "plot_map_slices",
     "plot_path",
     "plot_risk",

@@ -18,6 +18,7 @@ import numpy.typing as npt
 from fewbeam._files import atomic_path
 from fewbeam.io import RunLog
 from fewbeam.map import PolarGrid
+from fewbeam.plots._style import ACTION_STYLE, HELM_LABEL
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
@@ -30,15 +31,6 @@ __all__ = [
     "run_figures",
     "save_figure",
 ]
-
-#: Marker and colour of each avoidance command (port blue, starboard red, as the paper).
-ACTION_STYLE: dict[str, tuple[str, str]] = {
-    "left": ("<", "tab:blue"),
-    "right": (">", "tab:red"),
-    "up": ("^", "tab:green"),
-    "down": ("v", "tab:orange"),
-    "straight": ("o", "0.3"),
-}
 
 
 def _pyplot() -> Any:
@@ -203,8 +195,10 @@ def run_figures(
     g = log.geometry
     commands = None
     if log.avoidance is not None:
-        commands = [a if t else "" for a, t in zip(log.avoidance.action, log.avoidance.takeover,
-                                                   strict=True)]  # fmt: skip
+        commands = [
+            a if t else HELM_LABEL
+            for a, t in zip(log.avoidance.action, log.avoidance.takeover, strict=True)
+        ]
     if log.level_db is not None:
         beams = [g.beam_names[i] for i in g.horizontal_fan_indices] or list(g.beam_names)
         fig = plot_echogram(log.ping_time_s, log.level_db, g, beams=beams, commands=commands)

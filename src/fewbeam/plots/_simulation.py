@@ -13,6 +13,7 @@ import numpy as np
 import numpy.typing as npt
 
 from fewbeam.errors import InputError
+from fewbeam.plots._style import HELM_LABEL, action_colour
 from fewbeam.sonar import SonarGeometry
 
 if TYPE_CHECKING:
@@ -148,7 +149,7 @@ def plot_echogram(
     cmap = cmocean.cm.thermal
     mesh: Any = None
     names = sorted(set(commands)) if commands is not None else []
-    palette = [plt.get_cmap("tab10")(i % 10) for i in range(max(len(names), 1))]
+    palette = [action_colour(n, i) for i, n in enumerate(names)] or ["0.88"]
     cmd_map = ListedColormap(palette)
     first_ax = None
     k = 0
@@ -191,7 +192,7 @@ def plot_echogram(
     if commands is not None:
         from matplotlib.patches import Patch
 
-        handles = [Patch(color=cmd_map(i), label=n) for i, n in enumerate(names)]
+        handles = [Patch(color=cmd_map(i), label=n or HELM_LABEL) for i, n in enumerate(names)]
         fig.legend(
             handles=handles,
             loc="lower center",

@@ -97,7 +97,9 @@ def run_metrics(record: RunRecord) -> dict[str, Any]:
     takeover = np.array([d.takeover for d in record.decisions], dtype=np.bool_)
     clearance = record.clearance_m
     corridor = in_corridor(record)
-    any_ahead = corridor.any(axis=1) if corridor.size else np.zeros(record.n_pings, np.bool_)
+    any_ahead: npt.NDArray[np.bool_] = (
+        np.asarray(corridor.any(axis=1)) if corridor.size else np.zeros(record.n_pings, np.bool_)
+    )
     starts = np.flatnonzero(takeover & ~np.concatenate([[False], takeover[:-1]]))
     false_events = [int(i) for i in starts if not any_ahead[i]]
     interval = record.setup.geometry.ping_interval_s
