@@ -388,7 +388,8 @@ class AdaptiveSensitivity:
         rows = np.arange(self.n_beams)
         q = np.empty((2, self.n_beams))
         for j, p in enumerate((_Q_LOW, _Q_MID)):
-            pos = p * np.maximum(n_ok - 1, 0)
+            # Hazen's plotting position p n - 1/2: unbiased for the steep lower tail.
+            pos = np.clip(p * n_ok - 0.5, 0.0, np.maximum(n_ok - 1, 0))
             lo = np.floor(pos).astype(np.int64)
             hi = np.minimum(lo + 1, np.maximum(n_ok - 1, 0))
             frac = pos - lo
