@@ -117,4 +117,4 @@ class DieOnce:
 
 
 def rows_without_wall_time(table: pa.Table) -> list[dict[str, Any]]:
-    return table.drop(["wall_time_s"]).to_pylist()
+    return table.drop(["wall_time_s", "cpu_time_s"]).to_pylist()

@@ -78,7 +78,8 @@ def test_run_one_reproduces_a_row_alone(toy_serial: Path) -> None:
     rows = {r["run_id"]: r for r in read_results(toy_serial).to_pylist()}
     alone = run_one(toy_campaign(n_enc=10), "c0001-e000007")
     stored = rows["c0001-e000007"]
-    alone.pop("wall_time_s"), stored.pop("wall_time_s")
+    for key in ("wall_time_s", "cpu_time_s"):
+        alone.pop(key), stored.pop(key)
     assert alone == stored
 
 

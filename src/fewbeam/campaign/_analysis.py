@@ -123,6 +123,7 @@ def _stats(table: pa.Table) -> dict[str, Any]:
     dev = _col(t, "path_deviation_mean_m")
     clear = _col(t, "obstacle_clearance_m")
     wall = _col(t, "wall_time_s")
+    cpu = _col(t, "cpu_time_s")
     detected = on_track & np.isfinite(detect)
     return {
         "n": n,
@@ -140,6 +141,7 @@ def _stats(table: pa.Table) -> dict[str, Any]:
         "path_deviation_mean_m": _mean(dev),
         "obstacle_clearance_m": _quantiles(clear),
         "wall_time_mean_s": _mean(wall),
+        "cpu_time_mean_s": _mean(cpu),
     }
 
 
@@ -162,7 +164,8 @@ def summarise(campaign: Campaign, table: pa.Table) -> dict[str, Any]:
     collisions, for collisions among runs whose straight path would have hit, detection
     among those and its range quantiles (m), unnecessary manoeuvres among runs whose
     straight path would have missed, false alarms (mean rate per minute, total count),
-    mean path deviation (m), obstacle-clearance quantiles (m) and mean wall time (s).
+    mean path deviation (m), obstacle-clearance quantiles (m) and mean wall and CPU
+    time per run (s).
     """
     grid = list(campaign.grid_factors)
     by_layout = {

@@ -141,7 +141,7 @@ def execute_run(
     row: dict[str, Any] = {k: None for k in _METRICS}
     row.update(_spec_columns(campaign, spec, fingerprint))
     func = closed_loop_run if run_function is None else run_function
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     try:
         values = dict(func(campaign, spec))
         unknown = sorted(set(values) - set(_METRICS))
@@ -156,6 +156,7 @@ def execute_run(
         row["status"] = "error"
         row["error"] = f"{type(exc).__name__}: {exc}{where}"
     row["wall_time_s"] = time.perf_counter() - t0
+    row["cpu_time_s"] = time.process_time() - c0
     row["fewbeam_version"] = __version__
     for key in ("min_clearance_m", "obstacle_clearance_m", "straight_path_clearance_m"):
         row[key] = _finite(row[key])

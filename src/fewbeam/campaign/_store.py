@@ -65,10 +65,14 @@ SCHEMA = pa.schema(
         ("unnecessary_manoeuvre", _B),
         ("path_deviation_mean_m", _F), ("path_deviation_max_m", _F),
         ("mission_completed", _B), ("completion_time_s", _F), ("duration_s", _F),
-        ("n_pings", _I), ("wall_time_s", _F), ("fewbeam_version", _S),
+        ("n_pings", _I), ("wall_time_s", _F), ("cpu_time_s", _F), ("fewbeam_version", _S),
         ("status", _S), ("error", _S),
     ]
 )  # fmt: skip
+
+
+#: Columns added after the first format; rows written without them read as null.
+OPTIONAL_COLUMNS = ("cpu_time_s",)
 
 
 def _manifest(campaign: Campaign) -> dict[str, Any]:
@@ -145,6 +149,9 @@ def read_results(path: str | os.PathLike[str]) -> pa.Table:
         table = pq.read_table(p)
     except (OSError, pa.ArrowException) as exc:
         raise FileFormatError(f"not a readable Parquet file: {exc}", path=str(p)) from None
+    for name in OPTIONAL_COLUMNS:
+        if name not in table.column_names:
+            table = table.append_column(name, pa.nulls(table.num_rows, SCHEMA.field(name).type))
     missing = [n for n in SCHEMA.names if n not in table.column_names]
     if missing:
         raise FileFormatError(f"not campaign results: columns {missing[:3]} missing", path=str(p))
