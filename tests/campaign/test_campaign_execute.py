@@ -134,3 +134,24 @@ def test_a_setting_no_run_can_use_is_a_config_error(tmp_path: Path) -> None:
 def test_workers_and_scheduler_together_are_refused(tmp_path: Path) -> None:
     with pytest.raises(InputError, match="one or the other"):
         run_campaign(toy_campaign(), tmp_path, workers=2, scheduler="tcp://127.0.0.1:1")
+
+
+def test_rich_progress_draws_runs_failures_and_eta(tmp_path: Path) -> None:
+    import io
+
+    from rich.console import Console
+
+    from fewbeam.campaign import rich_progress
+
+    buffer = io.StringIO()
+    console = Console(file=buffer, width=120, force_terminal=False)
+    with rich_progress(console, description="toy") as progress:
+        run_campaign(
+            toy_campaign(n_enc=3), tmp_path, workers=0, run_function=FailOn((1,)),
+            progress=progress, analyse=False,
+        )  # fmt: skip
+    text = buffer.getvalue()
+    assert "toy" in text
+    assert "6/6" in text
+    assert "failed 2" in text
+    assert "ETA" in text
