@@ -140,9 +140,7 @@ def run_one(
     ('cross9', 'ok', 605)
     """
     c = _resolve(campaign)
-    index = run if isinstance(run, int) else parse_run_id(c, run)
-    if isinstance(run, int):
-        parse_run_id(c, str(run))
+    index = parse_run_id(c, str(run))
     return execute_run(c, index, campaign_fingerprint(c), run_function)
 
 
@@ -399,9 +397,7 @@ def run_campaign(
     t0 = time.perf_counter()
     total = c.n_runs
     if only is not None:
-        todo = sorted({i if isinstance(i, int) else parse_run_id(c, i) for i in only})
-        for i in todo:
-            parse_run_id(c, str(i))
+        todo = sorted({parse_run_id(c, str(i)) for i in only})
         skipped = 0
     else:
         done = done_run_ids(out)

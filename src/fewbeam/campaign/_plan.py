@@ -27,7 +27,7 @@ from typing import Any
 import numpy as np
 
 from fewbeam.campaign._config import FACTORS, Campaign, ChoiceDraw
-from fewbeam.campaign._load import HULL_RADIUS_M
+from fewbeam.campaign._load import HULL_RADIUS_M, campaign_source
 from fewbeam.errors import CampaignError
 from fewbeam.scenario._config_build import build_run_setup
 from fewbeam.scenario._config_load import scenario_from_dict
@@ -382,8 +382,6 @@ class PassiveHelm(AvoidanceHelm):
 
 def build_setup(campaign: Campaign, spec: RunSpec) -> RunSetup:
     """The closed-loop setup of a run (through the scenario loader and builders)."""
-    from fewbeam.campaign._load import campaign_source
-
     source = f"{campaign_source(campaign)} run {spec.run_id}"
     sc = scenario_from_dict(scenario_table(campaign, spec), source)
     setup = build_run_setup(sc)
