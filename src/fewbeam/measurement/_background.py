@@ -33,7 +33,6 @@ from dataclasses import dataclass
 
 import numpy as np
 import numpy.typing as npt
-from scipy.integrate import quad
 
 from fewbeam.errors import ConfigError, InputError
 
@@ -58,6 +57,8 @@ def _order_statistic_sf(y: float, n: int, k: int) -> float:
 @functools.lru_cache(maxsize=64)
 def _clipped_mean(n: int, clip: float) -> float:
     """``E[min(Y, clip)]`` for ``Y`` the lower median of ``n`` exponentials scaled to mean 1."""
+    from scipy.integrate import quad  # deferred: scipy.integrate costs ~0.2 s at import
+
     k = (n + 1) // 2
     mu = _order_statistic_mean(n, k)
     # The survival function is below e**-40 beyond y = 40 for every n: integrate to there.

@@ -1,0 +1,458 @@
+"""The cases of the benchmark suite (private to :mod:`fewbeam.bench`).
+
+Every case builds its inputs from fixed seeds, checks the result against a reference
+(:mod:`fewbeam._bench_oracles` or a stated property) and only then times it. A failed
+check raises :class:`BenchmarkCheckError`; no figure is reported for code that gives wrong
+answers.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+from collections.abc import Callable, Iterator, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+
+from fewbeam._bench_oracles import (
+    bayes_update_oracle,
+    collision_oracle,
+    llr_oracle,
+    propagate_oracle,
+)
+from fewbeam.avoider import Avoider, AvoiderConfig, Waypoint
+from fewbeam.decision import DecisionMaker
+from fewbeam.errors import FewbeamError
+from fewbeam.map import PolarMap
+from fewbeam.measurement import BackgroundEstimator, log_likelihood_ratio
+from fewbeam.motion import Propagator, motion_distribution_from_nav
+from fewbeam.navigation import NavState
+from fewbeam.sonar import Ping, SonarGeometry
+
+__all__ = [
+    "BenchmarkCheckError",
+    "StepSequence",
+    "bench_avoider",
+    "check_scripted_approach",
+    "stats_us",
+]
+
+FloatArray = npt.NDArray[np.float64]
+Progress = Callable[[str], None]
+BACKGROUND_DB = 60.0
+ECHO_DB = 20.0
+SPEED_MPS = 1.5
+
+
+class BenchmarkCheckError(FewbeamError, RuntimeError):
+    """A benchmark's result disagreed with its reference: no figure is reported."""
+
+
+def check(condition: bool, what: str) -> None:
+    """Raise :class:`BenchmarkCheckError` naming ``what`` unless ``condition``."""
+    if not condition:
+        raise BenchmarkCheckError(f"benchmark check failed: {what}")
+
+
+def stats_us(samples_s: Sequence[float] | FloatArray) -> dict[str, float]:
+    """p50, p99, max, mean and min of durations (given in s) in µs, and their number."""
+    us = np.asarray(samples_s, dtype=np.float64) * 1e6
+    return {
+        "p50": float(np.percentile(us, 50)),
+        "p99": float(np.percentile(us, 99)),
+        "max": float(us.max()),
+        "mean": float(us.mean()),
+        "min": float(us.min()),
+        "n": int(us.size),
+    }
+
+
+# ------------------------------------------------------------------------------ inputs
+@dataclass(frozen=True)
+class StepSequence:
+    """A scripted run: navigation changing every ping and background pings with echoes.
+
+    The speed, sway and yaw rate are random walks (new values every ping, as a DVL and
+    gyro give them), so the motion model sees a new velocity distribution every ping.
+    An echo 20 dB over the background closes in the centre beam from 45 m every 300
+    pings, so the decision sees both quiet and threatening maps.
+    """
+
+    geometry: SonarGeometry
+    navs: tuple[NavState, ...]
+    seed: int
+
+    @classmethod
+    def make(cls, geometry: SonarGeometry, n: int, seed: int) -> StepSequence:
+        rng = np.random.default_rng(seed)
+        speed = np.clip(SPEED_MPS + np.cumsum(rng.normal(0.0, 0.005, n)), 0.8, 2.2)
+        sway = np.clip(np.cumsum(rng.normal(0.0, 0.002, n)), -0.2, 0.2)
+        yaw = np.clip(np.cumsum(rng.normal(0.0, 0.002, n)), -0.2, 0.2)
+        dt = geometry.ping_interval_s
+        navs = tuple(
+            NavState(
+                t_s=i * dt,
+                speed_mps=float(speed[i]),
+                speed_std_mps=0.05,
+                sway_mps=float(sway[i]),
+                sway_std_mps=0.05,
+                heave_mps=0.0,
+                heave_std_mps=0.05,
+                yaw_rate_rps=float(yaw[i]),
+                yaw_rate_std_rps=math.radians(0.5),
+                pitch_rate_rps=0.0,
+                pitch_rate_std_rps=math.radians(0.5),
+                heading_rad=0.0,
+                pitch_rad=0.0,
+            )
+            for i in range(n)
+        )
+        return cls(geometry, navs, seed)
+
+    def __len__(self) -> int:
+        return len(self.navs)
+
+    def pings(self) -> Iterator[Ping]:
+        """The pings, drawn lazily from the sequence's own generator (same every call)."""
+        g = self.geometry
+        rng = np.random.default_rng(self.seed + 1)
+        centre = _centre_beam(g)
+        base = np.full((g.n_beams, g.n_bins), 10.0 ** (BACKGROUND_DB / 10.0))
+        for i, nav in enumerate(self.navs):
+            mean = base
+            r = 45.0 - SPEED_MPS * g.ping_interval_s * ((i % 300) - 50)
+            b = int(r / g.bin_length_m)
+            if i % 300 >= 50 and 0 <= b < g.n_bins:
+                mean = base.copy()
+                mean[centre, b] *= 10.0 ** (ECHO_DB / 10.0)
+            level = 10.0 * np.log10(mean * rng.standard_exponential(mean.shape))
+            yield Ping(nav.t_s, level)
+
+
+def _centre_beam(g: SonarGeometry) -> int:
+    return int(np.argmin([abs(b.azimuth_rad) + abs(b.elevation_rad) for b in g.beams]))
+
+
+WAYPOINT = Waypoint(heading_rad=0.05, pitch_rad=0.0)
+
+
+# ------------------------------------------------------------------ avoider: the check
+def check_scripted_approach(geometry: SonarGeometry, representation: str) -> dict[str, Any]:
+    """The avoider's decisions on a scripted approach (the behavioural test's reference).
+
+    40 background pings, then an echo 20 dB over the background closing in the centre
+    beam from 45 m at 1.5 m/s: the avoider must take over with a manoeuvre before the
+    echo is within 10 m. Then 300 background-only pings on a fresh avoider: at most one
+    takeover (the issue's false-alarm goal is 1 in 1,000).
+    """
+    av = Avoider(geometry, AvoiderConfig(representation=representation))  # type: ignore[arg-type]
+    rng = np.random.default_rng(1)
+    g = geometry
+    centre = _centre_beam(g)
+    base = np.full((g.n_beams, g.n_bins), 10.0 ** (BACKGROUND_DB / 10.0))
+
+    def nav(t: float) -> NavState:
+        return NavState(
+            t_s=t,
+            speed_mps=SPEED_MPS,
+            speed_std_mps=0.05,
+            sway_mps=0.0,
+            sway_std_mps=0.05,
+            heave_mps=0.0,
+            heave_std_mps=0.05,
+            yaw_rate_rps=0.0,
+            pitch_rate_rps=0.0,
+        )
+
+    def ping(t: float, r: float | None) -> Ping:
+        mean = base.copy()
+        if r is not None and 0 <= int(r / g.bin_length_m) < g.n_bins:
+            mean[centre, int(r / g.bin_length_m)] *= 10.0 ** (ECHO_DB / 10.0)
+        return Ping(t, 10.0 * np.log10(mean * rng.standard_exponential(mean.shape)))
+
+    n = 0
+    for n in range(40):
+        av.step(ping(0.1 * n, None), nav(0.1 * n))
+    first: float | None = None
+    r = 45.0
+    while r > 1.0 and first is None:
+        n += 1
+        d = av.step(ping(0.1 * n, r), nav(0.1 * n))
+        if d.takeover and d.action != "straight":
+            first = r
+        r -= SPEED_MPS * 0.1
+    check(first is not None and first > 10.0, f"{representation}: takeover before 10 m ({first})")
+    quiet = Avoider(geometry, AvoiderConfig(representation=representation))  # type: ignore[arg-type]
+    takeovers = sum(quiet.step(ping(0.1 * k, None), nav(0.1 * k)).takeover for k in range(300))
+    check(takeovers <= 1, f"{representation}: {takeovers} takeovers in 300 background pings")
+    return {"first_takeover_range_m": first, "background_takeovers_in_300": int(takeovers)}
+
+
+# ---------------------------------------------------------- the parts, from public pieces
+class _Parts:
+    """The avoider's pipeline rebuilt from its public parts, to time each part alone.
+
+    Built exactly as :class:`~fewbeam.Avoider` builds its own (same settings, same
+    trajectory seed); it runs propagate → update → choose without the health screening.
+    """
+
+    def __init__(self, geometry: SonarGeometry, cfg: AvoiderConfig) -> None:
+        self.cfg = cfg
+        self.map = PolarMap(
+            geometry, cfg.representation, prior=cfg.prior, p_min=cfg.p_min, p_max=cfg.p_max
+        )
+        self.props = tuple(Propagator(g.grid, cfg.motion) for g in self.map.grids)
+        self.decider = DecisionMaker(
+            tuple(g.grid for g in self.map.grids),
+            cfg.decision,
+            np.random.default_rng(cfg.decision.trajectory_seed),
+        )
+        self.background = BackgroundEstimator(
+            geometry.n_beams,
+            geometry.n_bins,
+            cfg.background_time_constant_s,
+            min_pings=cfg.background_min_pings,
+            min_level_db=cfg.measurement.min_level_db,
+            max_level_db=cfg.measurement.max_level_db,
+        )
+        self.last_t: float | None = None
+
+    def reset(self) -> None:
+        self.map.reset()
+        self.background.reset()
+        self.decider.reset()
+        self.last_t = None
+
+    def propagate(self, nav: NavState) -> None:
+        tau = 0.0 if self.last_t is None else nav.t_s - self.last_t
+        self.last_t = nav.t_s
+        if tau <= 0.0:
+            return
+        dist = motion_distribution_from_nav(nav, self.cfg.motion)
+        for grid, prop in zip(self.map.grids, self.props, strict=True):
+            grid.set_probability(prop.propagate(grid.probability(), dist, tau, self.cfg.prior))
+
+    def update(self, ping: Ping) -> None:
+        exclude = None
+        if self.background.ready:
+            res = log_likelihood_ratio(
+                ping.level_db, self.background.background_db, self.cfg.measurement
+            )
+            self.map.add_beam_log_likelihood_ratio(res.llr, res.valid)
+            exclude = res.llr > 5.0
+        self.background.update(ping.level_db, ping.t_s, exclude=exclude)
+
+    def decide(self, nav: NavState) -> bool:
+        probs = tuple(g.probability() for g in self.map.grids)
+        speed = min(max(float(nav.speed_mps or 0.0), 0.0), self.cfg.decision.max_speed_mps)
+        return self.decider.choose(probs, speed, (WAYPOINT.heading_rad, 0.0)).takeover
+
+
+def _check_parts(parts: _Parts, seq: StepSequence) -> dict[str, float]:
+    """Each part against its oracle, on the sequence's state after a warm-up."""
+    cfg = parts.cfg
+    pings = seq.pings()
+    n_warm = min(len(seq) - 2, cfg.background_min_pings + 10)
+    for nav, ping in zip(seq.navs[:n_warm], pings, strict=False):
+        parts.propagate(nav)
+        parts.update(ping)
+    nav = seq.navs[n_warm]
+    ping = next(pings)
+    # Propagation: from a smooth field (the lattice's interpolation error is documented
+    # on smooth fields), every grid, against fresh exact per-sample operators.
+    dist = motion_distribution_from_nav(nav, cfg.motion)
+    tau = nav.t_s - seq.navs[n_warm - 1].t_s
+    worst_prop = 0.0
+    for grid, prop in zip(parts.map.grids, parts.props, strict=True):
+        g = grid.grid
+        r = g.range_centres_m
+        smooth = 0.3 + 0.2 * np.sin(r / r.max() * 3.0)[None, None, :] * np.ones(g.shape)
+        fast = prop.propagate(smooth, dist, tau, cfg.prior)
+        slow = propagate_oracle(g, smooth, dist, tau, cfg.prior, cfg.motion.quadrature_points)
+        worst_prop = max(worst_prop, float(np.abs(fast - slow).max()))
+    check(worst_prop < 5e-3, f"propagation differs from the oracle by {worst_prop:.2e}")
+    # Measurement update: the LLR and the clamped Bayes update, cell by cell.
+    bg = parts.background.background_db
+    res = log_likelihood_ratio(ping.level_db, bg, cfg.measurement)
+    ref, used = llr_oracle(ping.level_db, bg, cfg.measurement)
+    check(bool(used.any()), "no sample was comparable with the LLR oracle")
+    worst_llr = float(np.abs(res.llr[used] - ref[used]).max())
+    check(worst_llr < 1e-9, f"LLR differs from the oracle by {worst_llr:.2e}")
+    worst_bayes = 0.0
+    for grid in parts.map.grids:
+        before = grid.log_odds.copy()
+        expected = bayes_update_oracle(grid.grid, before, res.llr, res.valid, grid.log_odds_bounds)
+        tmp = PolarMap(
+            seq.geometry, cfg.representation, prior=cfg.prior, p_min=cfg.p_min, p_max=cfg.p_max
+        )
+        for t_grid, s_grid in zip(tmp.grids, parts.map.grids, strict=True):
+            t_grid.set_log_odds(s_grid.log_odds)
+        tmp.add_beam_log_likelihood_ratio(res.llr, res.valid)
+        got = next(t for t in tmp.grids if t.grid.kind == grid.grid.kind).log_odds
+        worst_bayes = max(worst_bayes, float(np.abs(got - expected).max()))
+    check(worst_bayes < 1e-12, f"Bayes update differs from the oracle by {worst_bayes:.2e}")
+    # Decision: collision probabilities per action against the loop over swept cells.
+    probs = [g.probability() for g in parts.map.grids]
+    for occ, p in zip(parts.map.grids, probs, strict=True):  # an obstacle ahead at 12 m
+        p[occ.grid.n_az // 2, :, int(12.0 / seq.geometry.bin_length_m)] = 0.8
+    speed = float(nav.speed_mps or SPEED_MPS)
+    fast_p = parts.decider.collision_probabilities(probs, speed).mean(axis=1)
+    slow_p = collision_oracle(parts.decider, probs, speed)
+    worst_dec = float(np.abs(fast_p - slow_p).max())
+    check(worst_dec < 1e-9, f"collision probabilities differ from the oracle by {worst_dec:.2e}")
+    check(bool(slow_p.max() > 0.5), "an obstacle ahead at 12 m gives no collision risk")
+    parts.reset()
+    return {
+        "propagation_max_abs_error": worst_prop,
+        "llr_max_abs_error": worst_llr,
+        "bayes_max_abs_error": worst_bayes,
+        "collision_probability_max_abs_error": worst_dec,
+    }
+
+
+def _oracle_speedups(parts: _Parts, seq: StepSequence, times: dict[str, float]) -> dict[str, Any]:
+    """Time the oracles on one ping (min of a few) against the fast parts' p50."""
+    cfg = parts.cfg
+    nav0, nav1 = seq.navs[0], seq.navs[1]
+    dist = motion_distribution_from_nav(nav1, cfg.motion)
+    tau = nav1.t_s - nav0.t_s
+    ping = next(seq.pings())
+    bg = np.full_like(ping.level_db, BACKGROUND_DB)
+
+    def best(fn: Callable[[], object], n: int = 2) -> float:
+        out = math.inf
+        for _ in range(n):
+            t0 = time.perf_counter()
+            fn()
+            out = min(out, time.perf_counter() - t0)
+        return out
+
+    def prop() -> None:
+        for grid in parts.map.grids:
+            propagate_oracle(grid.grid, grid.probability(), dist, tau, cfg.prior)
+
+    def upd() -> None:
+        llr, used = llr_oracle(ping.level_db, bg, cfg.measurement)
+        for grid in parts.map.grids:
+            bayes_update_oracle(grid.grid, grid.log_odds, llr, used, grid.log_odds_bounds)
+
+    probs = [g.probability() for g in parts.map.grids]
+    speed = float(nav1.speed_mps or SPEED_MPS)
+    oracle_us = {
+        "propagation": best(prop) * 1e6,
+        "measurement_update": best(upd) * 1e6,
+        "decision": best(lambda: collision_oracle(parts.decider, probs, speed)) * 1e6,
+    }
+    return {
+        name: {
+            "oracle_us": oracle_us[name],
+            "fast_p50_us": times[name],
+            "speedup": oracle_us[name] / times[name] if times[name] > 0 else math.inf,
+        }
+        for name in oracle_us
+    }
+
+
+# ---------------------------------------------------------------- avoider: the timing
+def bench_avoider(
+    geometry: SonarGeometry,
+    representation: str,
+    n_pings: int,
+    *,
+    seed: int = 7,
+    with_checks: bool = True,
+    with_oracles: bool = False,
+    progress: Progress | None = None,
+) -> dict[str, Any]:
+    """Time ``Avoider.step`` and its parts over ``n_pings`` pings after a warm-up.
+
+    The warm-up runs the whole sequence once (it fills the translation, rotation and
+    decision operator caches for every velocity the sequence visits, as a vehicle's
+    first minutes at sea do), then the avoider is reset (caches kept), the first
+    ``background_min_pings + 10`` pings are run untimed (the background estimator warms
+    up) and the next ``n_pings`` are timed one by one with ``time.perf_counter``; the
+    process time of the whole timed loop is reported too (it excludes time the process
+    waited for the CPU on a loaded machine).
+    """
+    cfg = AvoiderConfig(representation=representation)  # type: ignore[arg-type]
+    n_lead = cfg.background_min_pings + 10
+    seq = StepSequence.make(geometry, n_pings + n_lead, seed)
+    out: dict[str, Any] = {
+        "geometry": f"{geometry.n_beams} beams x {geometry.n_bins} bins",
+        "representation": representation,
+    }
+    av = Avoider(geometry, cfg)
+    out["n_cells"] = int(sum(g.grid.n_cells for g in av.map.grids))
+    parts = _Parts(geometry, cfg)
+    if with_checks:
+        out["checks"] = _check_parts(parts, seq)
+    if progress:
+        progress(f"avoider {representation} {out['geometry']}: warm-up")
+    for nav, ping in zip(seq.navs, seq.pings(), strict=True):  # warm-up pass
+        av.step(ping, nav, WAYPOINT)
+    av.reset()
+    # Pings are drawn before timing, kept in memory when that is small (< 40 MB).
+    small = len(seq) * geometry.n_beams * geometry.n_bins <= 5_000_000
+    pings = list(seq.pings()) if small else None
+    times = np.empty(n_pings)
+    takeovers = 0
+    c0 = time.process_time()
+    it = iter(pings) if pings is not None else seq.pings()
+    for i, nav in enumerate(seq.navs):
+        ping = next(it)
+        if i < n_lead:
+            av.step(ping, nav, WAYPOINT)
+            continue
+        t0 = time.perf_counter()
+        d = av.step(ping, nav, WAYPOINT)
+        times[i - n_lead] = time.perf_counter() - t0
+        takeovers += d.takeover
+    cpu = time.process_time() - c0
+    step = stats_us(times)
+    step["process_time_mean"] = cpu / len(seq) * 1e6
+    step["realtime_margin"] = geometry.ping_interval_s / (step["p99"] * 1e-6)
+    out["step_us"] = step
+    out["takeover_fraction"] = takeovers / n_pings
+    # The parts, on the avoider's public pieces.
+    if progress:
+        progress(f"avoider {representation} {out['geometry']}: parts")
+    for nav, ping in zip(seq.navs, seq.pings(), strict=True):  # warm-up pass
+        parts.propagate(nav)
+        parts.update(ping)
+        parts.decide(nav)
+    parts.reset()
+    t_prop, t_upd, t_dec = (np.empty(n_pings) for _ in range(3))
+    it = iter(pings) if pings is not None else seq.pings()
+    for i, nav in enumerate(seq.navs):
+        ping = next(it)
+        t0 = time.perf_counter()
+        parts.propagate(nav)
+        t1 = time.perf_counter()
+        parts.update(ping)
+        t2 = time.perf_counter()
+        parts.decide(nav)
+        t3 = time.perf_counter()
+        if i >= n_lead:
+            k = i - n_lead
+            t_prop[k], t_upd[k], t_dec[k] = t1 - t0, t2 - t1, t3 - t2
+    out["parts_us"] = {
+        "propagation": stats_us(t_prop),
+        "measurement_update": stats_us(t_upd),
+        "decision": stats_us(t_dec),
+        "propagate_plus_update": stats_us(t_prop + t_upd),
+    }
+    out["cache"] = [p.cache_info() for p in parts.props]
+    if with_oracles:
+        fast = {k: out["parts_us"][k]["p50"] for k in ("propagation", "measurement_update")}
+        fast["decision"] = out["parts_us"]["decision"]["p50"]
+        out["oracle_speedup"] = _oracle_speedups(parts, seq, fast)
+    return out
+
+
+def replace_duration(setup: Any, duration_s: float) -> Any:
+    """A closed-loop setup with a shorter mission (for --quick)."""
+    return dataclasses.replace(setup, duration_s=duration_s)
