@@ -137,3 +137,10 @@ def test_run_ids_parse_back_and_bad_ones_are_refused() -> None:
         parse_run_id(c, "run-7")
     with pytest.raises(CampaignError, match="expected one in"):
         run_spec(c, 18)
+
+
+def test_an_imaging_fan_has_its_beams_and_the_base_bins() -> None:
+    t = toy_table(n_enc=1, layouts=("fan16",))
+    c = campaign_from_dict(t)
+    g = build_setup(c, run_spec(c, 0)).geometry
+    assert (g.n_beams, g.n_bins, g.max_range_m) == (16, 80, 20.0)

@@ -247,7 +247,7 @@ def _layout_table(layout: str) -> dict[str, Any]:
         return {"layout": "horizontal_fan", "n_beams": int(layout[1])}
     if layout == "cross9":
         return {"layout": "paper_9beam"}
-    return {"layout": "uniform_fan", "n_beams": int(layout[3:]), "n_bins": 219}
+    return {"layout": "uniform_fan", "n_beams": int(layout[3:])}
 
 
 def _obstacle_table(spec: RunSpec, campaign: Campaign) -> dict[str, Any]:
@@ -317,7 +317,7 @@ def scenario_table(campaign: Campaign, spec: RunSpec) -> dict[str, Any]:
     for name in ("sensitivity_db", "c_d", "waypoint_cost_c", "risk_tolerance"):
         avoider[name] = float(f[name])
     sonar = _layout_table(str(f["layout"]))
-    sonar.setdefault("n_bins", b.n_bins)
+    sonar["n_bins"] = b.n_bins
     sonar["max_range_m"] = b.max_range_m
     sonar["acoustics"] = {
         "frequency_hz": float(f["frequency_hz"]),
