@@ -44,14 +44,14 @@ pytest: $(STAMP)
 $(MINSTAMP): pyproject.toml
 	$(PYTHON) -m venv $(MINVENV)
 	$(MINVENV)/bin/python -m pip install -q --upgrade pip
-	$(MINVENV)/bin/python -m pip install -q "numpy==1.24.*" "scipy==1.10.*" "pytest>=8" "hypothesis>=6.90"
+	$(MINVENV)/bin/python -m pip install -q "numpy==1.24.*" "scipy==1.10.*" "pytest>=8" "hypothesis>=6.90" "pytest-xdist>=3.5"
 	$(MINVENV)/bin/python -m pip install -q --no-deps -e .
 	touch $@
 
 # The onboard core's tests (and doctests) on numpy 1.24 / scipy 1.10, without the [tools] extra.
 test-core-min: $(MINSTAMP)
 	$(MINVENV)/bin/python -c "import numpy, scipy; print('onboard floor: numpy', numpy.__version__, 'scipy', scipy.__version__)"
-	$(MINVENV)/bin/pytest -p no:cacheprovider -m "not tools" $(CORE_TESTS) $(CORE_SRC)
+	$(MINVENV)/bin/pytest -n $(PYTEST_WORKERS) -p no:cacheprovider -m "not tools" $(CORE_TESTS) $(CORE_SRC)
 
 clean:
 	rm -rf $(VENV) $(MINVENV) runs .mypy_cache .ruff_cache .pytest_cache

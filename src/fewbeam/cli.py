@@ -44,7 +44,7 @@ BAD_INPUT_ERRORS: tuple[type[FewbeamError], ...] = (ConfigError, InputError, Fil
 #: Library entry points of the commands, imported when the command runs.
 ENTRY_POINTS: dict[str, tuple[str, str]] = {
     "run": ("fewbeam.scenario", "run_scenario"),
-    "replay": ("fewbeam.scenario", "replay_log"),
+    "replay": ("fewbeam.replay", "replay_command"),
     "export": ("fewbeam.io", "export_bag"),
     "read_log": ("fewbeam.io", "read_run_log"),
     "import": ("fewbeam.io", "import_bag"),
@@ -233,18 +233,57 @@ def _existing(path: Path, what: str) -> Path:
     return path
 
 
-def cmd_replay(log: Path, sensitivity: str | None, sets: Sequence[str], out: Path | None) -> int:
+def cmd_replay(
+    log: Path,
+    sensitivity: str | None,
+    sets: Sequence[str],
+    out: Path | None,
+    *,
+    boat_noise_rejection: bool = False,
+    adaptive_sensitivity: bool = False,
+) -> int:
     """Replay a recorded run (log or bag) through the avoider with other settings."""
     from fewbeam.io._toml import parse_overrides
 
     _existing(log, "run log or bag")
     sens = parse_sensitivities(sensitivity) if sensitivity is not None else None
-    overrides = parse_overrides(sets)
-    replay = _entry("replay", "replay")
+    parse_overrides(sets)  # validate the --set syntax before any work
+    replay_command = _entry("replay", "replay")
     out_dir = out if out is not None else Path("runs") / f"replay-{log.stem}"
-    result = replay(log, out_dir, sensitivities=sens, overrides=overrides)
-    _print_summary(getattr(result, "summary", result), out_dir)
+    summary = replay_command(
+        log,
+        sens,
+        list(sets),
+        out_dir,
+        boat_noise_rejection=boat_noise_rejection,
+        adaptive_sensitivity=adaptive_sensitivity,
+    )
+    _print_replay(summary, out_dir)
     return EXIT_OK
+
+
+def _print_replay(summary: dict[str, Any], out_dir: Path) -> None:
+    """One row per setting of a replay summary."""
+    columns = (
+        ("label", "setting"),
+        ("first_takeover_time_s", "first takeover (s)"),
+        ("first_takeover_range_m", "range (m)"),
+        ("takeover_fraction", "takeover fraction"),
+        ("false_alarm_rate", "false alarms / min"),
+        ("command_changes", "command changes"),
+    )
+    table = Table(box=None)
+    for _, title in columns:
+        table.add_column(title)
+    for entry in summary.get("entries", []):
+        cells = []
+        for key, _ in columns:
+            value = entry.get(key)
+            cells.append(f"{value:.3g}" if isinstance(value, float) else str(value))
+        table.add_row(*cells)
+    console = _stdout()
+    console.print(table)
+    console.print(f"outputs in {out_dir}")
 
 
 def cmd_export(log: Path, to: Path, storage: str) -> int:
@@ -398,9 +437,29 @@ def _replay(
     ] = None,
     sets: SetOption = None,
     out: OutOption = None,
+    boat_noise_rejection: Annotated[
+        bool,
+        typer.Option(
+            "--boat-noise-rejection", help="Also replay each sensitivity with boat-noise rejection."
+        ),
+    ] = False,
+    adaptive_sensitivity: Annotated[
+        bool,
+        typer.Option("--adaptive-sensitivity", help="Also replay with adaptive sensitivity."),
+    ] = False,
 ) -> None:
     """Replay a recorded mission through the avoider with other settings."""
-    _finish("replay", lambda: cmd_replay(log, sensitivity, sets or [], out))
+    _finish(
+        "replay",
+        lambda: cmd_replay(
+            log,
+            sensitivity,
+            sets or [],
+            out,
+            boat_noise_rejection=boat_noise_rejection,
+            adaptive_sensitivity=adaptive_sensitivity,
+        ),
+    )
 
 
 @app.command("export")

@@ -11,6 +11,7 @@ when no sonar model supplies it. :func:`draw_levels` is the statistical echo mod
 tests and demonstrations. Theory: ``docs/theory-measurement.md``.
 """
 
+from fewbeam.measurement._adaptive import AdaptiveSensitivity, evidence_rate, sensitivity_for_rate
 from fewbeam.measurement._background import BackgroundEstimator, BackgroundState
 from fewbeam.measurement._echo import draw_levels
 from fewbeam.measurement._likelihood import (
@@ -30,12 +31,15 @@ __all__ = [
     "DEFAULT_MAX_ABS_LLR",
     "LOGNORMAL_MEAN_OFFSET_DB",
     "LOGNORMAL_SIGMA_DB",
+    "AdaptiveSensitivity",
     "BackgroundEstimator",
     "BackgroundState",
     "Family",
     "MeasurementModel",
     "MeasurementResult",
     "draw_levels",
+    "evidence_rate",
     "log_likelihood_ratio",
     "posterior_log_odds",
+    "sensitivity_for_rate",
 ]

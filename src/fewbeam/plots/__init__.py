@@ -6,6 +6,13 @@ results. Every function returns a matplotlib Figure; :func:`save_figure` writes 
 atomically.
 """
 
+from fewbeam.plots._replay import (
+    plot_replay_detection,
+    plot_replay_echogram,
+    plot_replay_maps,
+    plot_replay_paths,
+    replay_figures,
+)
 from fewbeam.plots._run import (
     plot_map_slices,
     plot_path,
@@ -24,7 +31,12 @@ __all__ = [
     "plot_level_breakdown",
     "plot_map_slices",
     "plot_path",
+    "plot_replay_detection",
+    "plot_replay_echogram",
+    "plot_replay_maps",
+    "plot_replay_paths",
     "plot_risk",
+    "replay_figures",
     "run_figures",
     "save_figure",
 ]

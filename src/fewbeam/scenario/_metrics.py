@@ -15,7 +15,8 @@ Definitions (also in ``docs/scenario-format.md``):
 - **false alarms**: takeover events (the avoider taking control from the helm) with no
   target in the corridor at that ping; ``false_alarm_count`` counts them,
   ``false_alarm_rate_per_min`` per minute of run.
-- **path deviation**: distance from the vehicle to the mission's polyline (mean and max).
+- **path deviation**: distance from the vehicle to the mission's polyline, from the start
+  position through the waypoints (mean and max).
 - **mission_completed** / **completion_time_s**: the guidance reached its last waypoint.
 """
 
@@ -122,7 +123,9 @@ def run_metrics(record: RunRecord) -> dict[str, Any]:
                 "first_takeover_range_m": None if first_i is None else _num(clearance[first_i]),
             }
         )
-    deviation = path_deviation_m(record.position_ned_m, record.setup.mission.waypoints)
+    # The mission's path runs from where the vehicle started through its waypoints.
+    path = np.vstack([record.setup.initial_state.position_ned_m, record.setup.mission.waypoints])
+    deviation = path_deviation_m(record.position_ned_m, path)
     collided_target = bool(np.any(clearance <= 0.0))
     collided_bottom = bool(np.any(record.seafloor_clearance_m <= 0.0))
     actions = [d.action for d in record.decisions]
