@@ -52,11 +52,25 @@ def still(t: float) -> NavState:
     return NavState(t_s=t, **STILL)
 
 
+_AVOIDERS: dict[AvoiderConfig, Avoider] = {}
+
+
+def fresh(cfg: AvoiderConfig | None = None) -> Avoider:
+    """A reset avoider; one per configuration, so that its motion operators stay cached."""
+    cfg = AvoiderConfig() if cfg is None else cfg
+    if cfg not in _AVOIDERS:
+        _AVOIDERS[cfg] = Avoider(G, cfg)
+    av = _AVOIDERS[cfg]
+    av.reset()
+    return av
+
+
 def warm(
-    cfg: AvoiderConfig | None = None, n: int = 25, seed: int = 0, g: SonarGeometry = G
+    cfg: AvoiderConfig | None = None, n: int = 25, seed: int = 0
 ) -> tuple[Avoider, np.random.Generator, float]:
-    """An avoider past the background warm-up; returns it, the rng and the last time."""
-    av = Avoider(g, cfg)
+    """A reset avoider past the background warm-up; returns it, the rng and the last time."""
+    av = fresh(cfg)
+    g = G
     rng = np.random.default_rng(seed)
     for k in range(n):
         check(av, av.step(Ping(k * DT, levels(rng, g)), nav(k * DT)))
@@ -98,7 +112,7 @@ def same_map(a: dict[str, np.ndarray], b: dict[str, np.ndarray]) -> bool:
 
 def echo_map(n_pings: int = 12, excess_db: float = 25.0) -> tuple[Avoider, float]:
     """A still avoider that has seen a strong echo in the centre beam at 10 m."""
-    av = Avoider(G)
+    av = fresh()
     rng = np.random.default_rng(3)
     t = 0.0
     for k in range(25):
@@ -290,7 +304,10 @@ def test_duplicate_ping_is_ignored() -> None:
 
 def test_resent_ping_under_a_new_time_does_not_count_twice() -> None:
     a, rng, t = warm()
-    b, _, _ = warm()
+    b = Avoider(G)  # a second avoider: warm it alike
+    rng_b = np.random.default_rng(0)
+    for k in range(25):
+        b.step(Ping(k * DT, levels(rng_b)), nav(k * DT))
     lv = levels(rng)
     lv[G.beam_index("C"), 30] = BG_DB + 25  # evidence that must not be counted twice
     for av in (a, b):
@@ -366,7 +383,7 @@ def test_long_gap_resets_to_the_prior() -> None:
 
 def test_an_obstacle_seen_is_still_avoided_when_pings_turn_bad() -> None:
     """The safe fallback: the decision is made on the map as it stands (no takeover lost)."""
-    av = Avoider(G)
+    av = fresh()
     rng = np.random.default_rng(4)
     for k in range(25):
         av.step(Ping(k * DT, levels(rng)), nav(k * DT))
