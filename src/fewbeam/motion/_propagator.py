@@ -28,6 +28,28 @@ _ZERO = Marginal.fixed(0.0)
 #: Merged translation samples above which a recurring set's averaged operator is built.
 _AVERAGE_FROM = 4
 _OFFSET = 1 << 20
+#: Grids up to this many cells multiply by their lattice operators stacked into one matrix
+#: (one sparse product per ping instead of one per corner; the product's fixed overhead
+#: dominates on small grids, memory on large ones).
+_STACK_MAX_CELLS = 20_000
+#: Stacked operators kept per propagator (one per recurring set of lattice corners).
+_STACK_CACHE = 32
+
+
+#: Translation operators shared by every propagator of the process (see
+#: :meth:`Propagator.translation_operator`); bounded, least recently used dropped.
+_SHARED_OPERATORS: _LRU[tuple[object, Key3], SparseOperator]
+
+
+def _grid_fingerprint(grid: PolarGrid, cfg: MotionConfig) -> tuple[object, ...]:
+    """What a translation operator depends on besides its displacement."""
+    return (
+        grid.range_edges_m.tobytes(),
+        grid.azimuth_edges_rad.tobytes(),
+        grid.elevation_edges_rad.tobytes(),
+        tuple(cfg.quadrature_points),
+        cfg.displacement_step_m,
+    )
 
 
 #: The eight corners of a lattice cell, as 0/1 offsets per axis.
@@ -65,6 +87,9 @@ class _LRU(Generic[K, V]):
 
     def __len__(self) -> int:
         return len(self._d)
+
+
+_SHARED_OPERATORS = _LRU(256)
 
 
 def _check_scalar(name: str, value: object, low: float, high: float) -> float:
@@ -141,9 +166,11 @@ class Propagator:
         self._cfg = cfg
         self._rays = ray_directions(grid, cfg.quadrature_points)
         self._ops: _LRU[Key3, SparseOperator] = _LRU(cfg.cache_size)
+        self._fingerprint = _grid_fingerprint(grid, cfg)
         self._mix: _LRU[tuple[tuple[Key3, float], ...], SparseOperator] = _LRU(cfg.cache_size)
         self._last_mix: tuple[tuple[Key3, float], ...] | None = None
         self._rot: _LRU[tuple[object, ...], FArray] = _LRU(cfg.cache_size)
+        self._stack: _LRU[tuple[Key3, ...], sp.csr_matrix] = _LRU(_STACK_CACHE)
         self._use_yaw = grid.kind in ("3d", "horizontal")
         self._use_pitch = grid.kind in ("3d", "vertical")
 
@@ -175,19 +202,32 @@ class Propagator:
         return (int(k[0]), int(k[1]), int(k[2]))
 
     def translation_operator(self, key: Key3) -> SparseOperator:
-        """The cached operator of the lattice displacement ``key · step`` (built on a miss)."""
+        """The cached operator of the lattice displacement ``key · step`` (built on a miss).
+
+        Besides this propagator's own cache, operators are shared through a bounded
+        process-wide cache keyed by the grid's edges, the quadrature and the displacement:
+        they are pure functions of those, so a replay of several settings or a campaign of
+        many runs builds each only once per process, and results never depend on what was
+        cached before.
+        """
         op = self._ops.get(key)
         if op is None:
-            d = np.asarray(key, dtype=np.float64) * self._cfg.displacement_step_m
-            op = translation_operator(self._grid, d, self._cfg.quadrature_points, self._rays)
+            shared_key = (self._fingerprint, key)
+            op = _SHARED_OPERATORS.get(shared_key)
+            if op is None:
+                d = np.asarray(key, dtype=np.float64) * self._cfg.displacement_step_m
+                op = translation_operator(self._grid, d, self._cfg.quadrature_points, self._rays)
+                _SHARED_OPERATORS.put(shared_key, op)
             self._ops.put(key, op)
         return op
 
     def warm(self, distribution: MotionDistribution, tau_s: float) -> None:
         """Build (and cache) the translation operators that ``distribution`` needs."""
-        for key in self._merged_keys(distribution, tau_s):
-            if key != (0, 0, 0):
-                self.translation_operator(key)
+        keys = tuple(k for k in self._merged_keys(distribution, tau_s) if k != (0, 0, 0))
+        for key in keys:
+            self.translation_operator(key)
+        if keys and self._cfg.combine == "sum" and self._grid.n_cells <= _STACK_MAX_CELLS:
+            self._stacked(keys)
 
     # ------------------------------------------------------------ validation
     def _check(
@@ -224,28 +264,42 @@ class Propagator:
         """
         step = self._cfg.displacement_step_m
         collapse = max(step, self._cfg.collapse_spread_m)
-        axes = []
+        lows, fracs, ws = [], [], []
         for marginal in (distribution.surge, distribution.sway, distribution.heave):
             nodes = marginal.nodes * tau_s
             if float(nodes.max() - nodes.min()) < collapse:
-                axes.append((np.array([float(marginal.weights @ nodes)]), np.ones(1)))
+                nodes, w = np.array([float(marginal.weights @ nodes)]), np.ones(1)
             else:
-                axes.append((nodes, marginal.weights))
-        (du, wu), (dv, wv), (dw, ww) = axes
-        d = np.stack(np.meshgrid(du, dv, dw, indexing="ij"), axis=-1).reshape(-1, 3)
-        weights_in = (wu[:, None, None] * wv[None, :, None] * ww[None, None, :]).reshape(-1)
+                w = marginal.weights
+            pos = nodes / step
+            lo = np.floor(pos)
+            lows.append(lo)
+            fracs.append(pos - lo)
+            ws.append(w)
+        if lows[0].size == lows[1].size == lows[2].size == 1:
+            return self._merged_corners(lows, fracs)
+        (lu, lv, lw), (fu, fv, fw), (wu, wv, ww) = lows, fracs, ws
+        weights_in = wu[:, None, None] * wv[None, :, None] * ww[None, None, :]
         # Linear interpolation between lattice operators: each sample's weight goes to the
-        # corners of its lattice cell, w * prod(frac or 1 - frac) (at most 8 corners).
-        pos = d / step
-        lo = np.floor(pos)
-        frac = pos - lo
-        corner_keys = []
-        corner_weights = []
-        for bits in _CORNERS:
-            w_corner = weights_in * np.prod(np.where(bits, frac, 1.0 - frac), axis=1)
-            keep = w_corner > _MIN_CORNER_WEIGHT
-            corner_keys.append(lo[keep].astype(np.int64) + bits)
-            corner_weights.append(w_corner[keep])
+        # corners of its lattice cell, w * prod(frac or 1 - frac) (at most 8 corners). The
+        # samples are a tensor product, so the corner factors are outer products per axis,
+        # laid out (corner bits, samples) as the per-corner loop would concatenate them.
+        cu = np.stack((1.0 - fu, fu))[:, None, None, :, None, None]
+        cv = np.stack((1.0 - fv, fv))[None, :, None, None, :, None]
+        cw = np.stack((1.0 - fw, fw))[None, None, :, None, None, :]
+        w_corner = (weights_in[None, None, None] * (cu * cv * cw)).reshape(-1)
+        bit = np.arange(2)
+        shape = (2, 2, 2, lu.size, lv.size, lw.size)
+        ku = np.broadcast_to(bit[:, None, None, None, None, None] + lu[:, None, None], shape)
+        kv = np.broadcast_to(bit[None, :, None, None, None, None] + lv[:, None], shape)
+        kw = np.broadcast_to(bit[None, None, :, None, None, None] + lw, shape)
+        keep = w_corner > _MIN_CORNER_WEIGHT
+        corner_keys = [
+            np.stack(
+                (ku.reshape(-1)[keep], kv.reshape(-1)[keep], kw.reshape(-1)[keep]), axis=1
+            ).astype(np.int64)
+        ]
+        corner_weights = [w_corner[keep]]
         keys = np.concatenate(corner_keys) + _OFFSET
         code = (keys[:, 0] << 42) | (keys[:, 1] << 21) | keys[:, 2]
         uniq, inverse = np.unique(code, return_inverse=True)
@@ -256,6 +310,28 @@ class Propagator:
             (int(c >> 42) - _OFFSET, int((c >> 21) & mask) - _OFFSET, int(c & mask) - _OFFSET): w
             for c, w in zip(uniq.tolist(), weights.tolist(), strict=True)
         }
+
+    @staticmethod
+    def _merged_corners(lows: list[FArray], fracs: list[FArray]) -> dict[Key3, float]:
+        """:meth:`_merged_keys` for a single displacement sample, in scalar arithmetic.
+
+        The same operations in the same order as the vectorised path (the weight of a
+        corner is ``1 * ((f_u f_v) f_w)``, corners sorted by lattice key, normalised by
+        a numpy sum), so the result is identical, at a fraction of the overhead.
+        """
+        lu, lv, lw = (int(a[0]) for a in lows)
+        fu, fv, fw = (float(f[0]) for f in fracs)
+        corners = []
+        for a, ga in ((0, 1.0 - fu), (1, fu)):
+            for b, gb in ((0, 1.0 - fv), (1, fv)):
+                for c, gc in ((0, 1.0 - fw), (1, fw)):
+                    w = ga * gb * gc
+                    if w > _MIN_CORNER_WEIGHT:
+                        corners.append(((lu + a, lv + b, lw + c), w))
+        corners.sort()
+        weights = np.array([w for _, w in corners])
+        weights /= weights.sum()
+        return {k: w for (k, _), w in zip(corners, weights.tolist(), strict=True)}
 
     def _translate(
         self, p: FArray, distribution: MotionDistribution, tau_s: float, prior: float
@@ -271,10 +347,21 @@ class Propagator:
             x = flat - prior
             if mixed is not None:
                 y = mixed.matrix @ x
+            elif self._grid.n_cells <= _STACK_MAX_CELLS:
+                # One product with the lattice operators stacked (cached per key set: the
+                # same corners recur while the weights change every ping), then the
+                # weighted sum of its blocks.
+                keys = tuple(k for k in merged if k != zero)
+                y = np.asarray([merged[k] for k in keys]) @ (self._stacked(keys) @ x).reshape(
+                    len(keys), -1
+                )
+                if zero in merged:
+                    y += merged[zero] * x
             else:
                 y = np.zeros_like(flat)
                 for key, w in merged.items():
                     y += w * (x if key == zero else self.translation_operator(key).matrix @ x)
+            if mixed is None:
                 if len(merged) > _AVERAGE_FROM and mix_key == self._last_mix:
                     self._mix.put(mix_key, self._average(merged))
                 self._last_mix = mix_key
@@ -294,6 +381,15 @@ class Propagator:
             out = np.clip(out, 0.0, 1.0)
         result: FArray = out.reshape(self._grid.shape)
         return result
+
+    def _stacked(self, keys: tuple[Key3, ...]) -> sp.csr_matrix:
+        """The operators of ``keys`` stacked row-wise, ``(len(keys) * n, n)`` (cached)."""
+        stack = self._stack.get(keys)
+        if stack is None:
+            ops = [self.translation_operator(k).matrix for k in keys]
+            stack = ops[0] if len(ops) == 1 else sp.csr_matrix(sp.vstack(ops, format="csr"))
+            self._stack.put(keys, stack)
+        return stack
 
     def _average(self, merged: dict[Key3, float]) -> SparseOperator:
         n = self._grid.n_cells
