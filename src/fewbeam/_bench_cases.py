@@ -141,13 +141,15 @@ WAYPOINT = Waypoint(heading_rad=0.05, pitch_rad=0.0)
 
 
 # ------------------------------------------------------------------ avoider: the check
-def check_scripted_approach(geometry: SonarGeometry, representation: str) -> dict[str, Any]:
+def check_scripted_approach(
+    geometry: SonarGeometry, representation: str, quiet_pings: int = 300
+) -> dict[str, Any]:
     """The avoider's decisions on a scripted approach (the behavioural test's reference).
 
     40 background pings, then an echo 20 dB over the background closing in the centre
     beam from 45 m at 1.5 m/s: the avoider must take over with a manoeuvre before the
-    echo is within 10 m. Then 300 background-only pings on a fresh avoider: at most one
-    takeover (the issue's false-alarm goal is 1 in 1,000).
+    echo is within 10 m. Then ``quiet_pings`` background-only pings on a fresh avoider:
+    at most one takeover (the issue's false-alarm goal is 1 in 1,000).
     """
     av = Avoider(geometry, AvoiderConfig(representation=representation))  # type: ignore[arg-type]
     rng = np.random.default_rng(1)
@@ -187,9 +189,18 @@ def check_scripted_approach(geometry: SonarGeometry, representation: str) -> dic
         r -= SPEED_MPS * 0.1
     check(first is not None and first > 10.0, f"{representation}: takeover before 10 m ({first})")
     quiet = Avoider(geometry, AvoiderConfig(representation=representation))  # type: ignore[arg-type]
-    takeovers = sum(quiet.step(ping(0.1 * k, None), nav(0.1 * k)).takeover for k in range(300))
-    check(takeovers <= 1, f"{representation}: {takeovers} takeovers in 300 background pings")
-    return {"first_takeover_range_m": first, "background_takeovers_in_300": int(takeovers)}
+    takeovers = sum(
+        quiet.step(ping(0.1 * k, None), nav(0.1 * k)).takeover for k in range(quiet_pings)
+    )
+    check(
+        takeovers <= 1,
+        f"{representation}: {takeovers} takeovers in {quiet_pings} background pings",
+    )
+    return {
+        "first_takeover_range_m": first,
+        "background_pings": quiet_pings,
+        "background_takeovers": int(takeovers),
+    }
 
 
 # ---------------------------------------------------------- the parts, from public pieces
@@ -200,17 +211,26 @@ class _Parts:
     trajectory seed); it runs propagate → update → choose without the health screening.
     """
 
-    def __init__(self, geometry: SonarGeometry, cfg: AvoiderConfig) -> None:
+    def __init__(
+        self, geometry: SonarGeometry, cfg: AvoiderConfig, share: Avoider | None = None
+    ) -> None:
         self.cfg = cfg
         self.map = PolarMap(
             geometry, cfg.representation, prior=cfg.prior, p_min=cfg.p_min, p_max=cfg.p_max
         )
-        self.props = tuple(Propagator(g.grid, cfg.motion) for g in self.map.grids)
-        self.decider = DecisionMaker(
-            tuple(g.grid for g in self.map.grids),
-            cfg.decision,
-            np.random.default_rng(cfg.decision.trajectory_seed),
-        )
+        # The operator caches of an avoider already warmed up are shared when given (its
+        # propagators and decision maker hold no per-ping state but caches and hysteresis).
+        props = getattr(share, "_propagators", None)
+        decider = getattr(share, "_decider", None)
+        if not (isinstance(props, tuple) and isinstance(decider, DecisionMaker)):
+            props = tuple(Propagator(g.grid, cfg.motion) for g in self.map.grids)
+            decider = DecisionMaker(
+                tuple(g.grid for g in self.map.grids),
+                cfg.decision,
+                np.random.default_rng(cfg.decision.trajectory_seed),
+            )
+        self.props: tuple[Propagator, ...] = props
+        self.decider: DecisionMaker = decider
         self.background = BackgroundEstimator(
             geometry.n_beams,
             geometry.n_bins,
@@ -263,8 +283,10 @@ def _check_parts(parts: _Parts, seq: StepSequence) -> dict[str, float]:
     nav = seq.navs[n_warm]
     ping = next(pings)
     # Propagation: from a smooth field (the lattice's interpolation error is documented
-    # on smooth fields), every grid, against fresh exact per-sample operators.
-    dist = motion_distribution_from_nav(nav, cfg.motion)
+    # on smooth fields), every grid, against fresh exact per-sample operators; the surge
+    # spread is wide enough not to be collapsed, so the lattice interpolation is exercised.
+    spread = dataclasses.replace(nav, speed_std_mps=0.1, sway_std_mps=0.0, heave_std_mps=0.0)
+    dist = motion_distribution_from_nav(spread, cfg.motion)
     tau = nav.t_s - seq.navs[n_warm - 1].t_s
     worst_prop = 0.0
     for grid, prop in zip(parts.map.grids, parts.props, strict=True):
@@ -323,7 +345,7 @@ def _oracle_speedups(parts: _Parts, seq: StepSequence, times: dict[str, float]) 
     ping = next(seq.pings())
     bg = np.full_like(ping.level_db, BACKGROUND_DB)
 
-    def best(fn: Callable[[], object], n: int = 2) -> float:
+    def best(fn: Callable[[], object], n: int = 1) -> float:
         out = math.inf
         for _ in range(n):
             t0 = time.perf_counter()
@@ -358,6 +380,30 @@ def _oracle_speedups(parts: _Parts, seq: StepSequence, times: dict[str, float]) 
 
 
 # ---------------------------------------------------------------- avoider: the timing
+def _warm(av: Avoider, seq: StepSequence) -> None:
+    """Fill the avoider's operator caches for every velocity the sequence visits.
+
+    As a vehicle's first minutes at sea would: translation operators (and their stacks)
+    for each ping's lattice corners, the decision's swept-cell operators for each speed.
+    Without access to the parts, the whole sequence is stepped once instead.
+    """
+    props = getattr(av, "_propagators", None)
+    decider = getattr(av, "_decider", None)
+    if not (isinstance(props, tuple) and isinstance(decider, DecisionMaker)):
+        for nav, ping in zip(seq.navs, seq.pings(), strict=True):
+            av.step(ping, nav, WAYPOINT)
+        av.reset()
+        return
+    cfg = av.config
+    for prev, nav in zip(seq.navs[:-1], seq.navs[1:], strict=True):
+        dist = motion_distribution_from_nav(nav, cfg.motion)
+        for prop in props:
+            prop.warm(dist, nav.t_s - prev.t_s)
+        decider.swept_operator(
+            min(max(float(nav.speed_mps or 0.0), 0.0), decider.config.max_speed_mps)
+        )
+
+
 def bench_avoider(
     geometry: SonarGeometry,
     representation: str,
@@ -387,14 +433,11 @@ def bench_avoider(
     }
     av = Avoider(geometry, cfg)
     out["n_cells"] = int(sum(g.grid.n_cells for g in av.map.grids))
-    parts = _Parts(geometry, cfg)
     if with_checks:
-        out["checks"] = _check_parts(parts, seq)
+        out["checks"] = _check_parts(_Parts(geometry, cfg), seq)
     if progress:
         progress(f"avoider {representation} {out['geometry']}: warm-up")
-    for nav, ping in zip(seq.navs, seq.pings(), strict=True):  # warm-up pass
-        av.step(ping, nav, WAYPOINT)
-    av.reset()
+    _warm(av, seq)
     # Pings are drawn before timing, kept in memory when that is small (< 40 MB).
     small = len(seq) * geometry.n_beams * geometry.n_bins <= 5_000_000
     pings = list(seq.pings()) if small else None
@@ -417,14 +460,10 @@ def bench_avoider(
     step["realtime_margin"] = geometry.ping_interval_s / (step["p99"] * 1e-6)
     out["step_us"] = step
     out["takeover_fraction"] = takeovers / n_pings
-    # The parts, on the avoider's public pieces.
+    # The parts, on the avoider's pieces (its caches are warm: no second warm-up pass).
     if progress:
         progress(f"avoider {representation} {out['geometry']}: parts")
-    for nav, ping in zip(seq.navs, seq.pings(), strict=True):  # warm-up pass
-        parts.propagate(nav)
-        parts.update(ping)
-        parts.decide(nav)
-    parts.reset()
+    parts = _Parts(geometry, cfg, share=av)
     t_prop, t_upd, t_dec = (np.empty(n_pings) for _ in range(3))
     it = iter(pings) if pings is not None else seq.pings()
     for i, nav in enumerate(seq.navs):

@@ -78,15 +78,16 @@ class _Mode:
     closed_loop_s: float | None  # None: the scenario's own duration
     import_repeats: int
     oracles: bool
+    quiet_pings: int = 300
     bins: tuple[int, ...] = (219, 438, 876)
     fan_bins: int = 512
 
 
 _MODES = {
     "full": _Mode("full", 2000, 300, 500, None, 5, True),
-    "quick": _Mode("quick", 1000, 60, 200, 30.0, 3, True),
+    "quick": _Mode("quick", 1000, 40, 200, 20.0, 2, False, quiet_pings=100),
     # A smoke run: small grids stand in for the scaling cases (keys differ accordingly).
-    "tiny": _Mode("tiny", 12, 4, 6, 1.0, 1, False, bins=(16, 32, 64), fan_bins=16),
+    "tiny": _Mode("tiny", 12, 4, 6, 1.0, 1, False, quiet_pings=20, bins=(16, 32, 64), fan_bins=16),
 }
 
 
@@ -395,7 +396,9 @@ def run_benchmarks(
     for rep in ("2x2d", "3d"):
         if progress:
             progress(f"scripted approach check ({rep})")
-        results["checks"][f"scripted_approach_{rep}"] = check_scripted_approach(geometry, rep)
+        results["checks"][f"scripted_approach_{rep}"] = check_scripted_approach(
+            geometry, rep, mode.quiet_pings
+        )
         r = bench_avoider(
             geometry, rep, mode.step_pings, with_oracles=mode.oracles, progress=progress
         )

@@ -106,6 +106,8 @@ class OccupancyGrid:
         self._l_max = float(logit(self._p_max))
         self._l_prior = float(logit(self._prior))
         self._log_odds = np.full(grid.shape, self._l_prior, dtype=np.float64)
+        # expit of the state, computed on demand and dropped whenever the state changes.
+        self._probability: npt.NDArray[np.float64] | None = None
         j, k = np.nonzero(grid.observed)
         self._obs_j = j
         self._obs_k = k
@@ -152,7 +154,9 @@ class OccupancyGrid:
     # ---------------------------------------------------------------- access
     def probability(self) -> npt.NDArray[np.float64]:
         """Occupancy probability of every cell (a new array), shape ``(n_az, n_el, n_r)``."""
-        out: npt.NDArray[np.float64] = expit(self._log_odds)
+        if self._probability is None:
+            self._probability = expit(self._log_odds)
+        out: npt.NDArray[np.float64] = self._probability.copy()
         return out
 
     def set_probability(self, probability: npt.ArrayLike) -> None:
@@ -170,6 +174,7 @@ class OccupancyGrid:
             )
         if not np.all(np.isfinite(p)) or np.any(p < 0.0) or np.any(p > 1.0):
             raise InputError("probability must be finite and within [0, 1]")
+        self._probability = None
         self._log_odds[...] = logit(np.clip(p, self._p_min, self._p_max))
         np.clip(self._log_odds, self._l_min, self._l_max, out=self._log_odds)
 
@@ -188,6 +193,7 @@ class OccupancyGrid:
             )
         if np.any(np.isnan(lo)):
             raise InputError("log_odds must not contain NaN")
+        self._probability = None
         np.clip(lo, self._l_min, self._l_max, out=self._log_odds)
 
     def add_beam_log_likelihood_ratio(
@@ -234,11 +240,13 @@ class OccupancyGrid:
                 raise InputError(f"valid must be a boolean array, got dtype {v.dtype}")
             keep &= v[self._obs_rows]
         add = np.where(keep, rows, 0.0)
+        self._probability = None
         cells = self._log_odds[self._obs_j, self._obs_k, :] + add
         self._log_odds[self._obs_j, self._obs_k, :] = np.clip(cells, self._l_min, self._l_max)
 
     def reset(self) -> None:
         """Return every cell to the prior."""
+        self._probability = None
         self._log_odds.fill(self._l_prior)
 
     def copy(self) -> OccupancyGrid:

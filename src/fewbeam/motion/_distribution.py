@@ -40,6 +40,19 @@ def _gauss_hermite(n: int) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.floa
     return x, w
 
 
+@functools.lru_cache(maxsize=16)
+def _gauss_hermite_weights(n: int) -> npt.NDArray[np.float64]:
+    """The weights a :class:`Marginal` stores for ``_gauss_hermite(n)`` (renormalised once)."""
+    w = _gauss_hermite(n)[1]
+    out: npt.NDArray[np.float64] = w / w.sum()
+    out.flags.writeable = False
+    return out
+
+
+_ONE = np.ones(1)
+_ONE.flags.writeable = False
+
+
 def _real(name: str, value: object) -> float:
     if isinstance(value, bool) or not isinstance(value, int | float | np.integer | np.floating):
         raise InputError(f"{name} must be a real number, got {type(value).__name__}")
@@ -101,9 +114,20 @@ class Marginal:
         object.__setattr__(self, "weights", w)
 
     @classmethod
+    def _trusted(cls, nodes: npt.NDArray[np.float64], weights: npt.NDArray[np.float64]) -> Marginal:
+        """A marginal from values already valid and normalised as ``__post_init__`` leaves
+        them (finite nodes, read-only arrays): the per-ping fast path, without re-checking.
+        """
+        out = object.__new__(cls)
+        nodes.flags.writeable = False
+        object.__setattr__(out, "nodes", nodes)
+        object.__setattr__(out, "weights", weights)
+        return out
+
+    @classmethod
     def fixed(cls, value: float) -> Marginal:
         """A single node of weight 1."""
-        return cls(np.array([_real("value", value)]), np.ones(1))
+        return cls._trusted(np.array([_real("value", value)]), _ONE)
 
     @classmethod
     def normal(cls, mean: float, std: float, n_points: int = 3) -> Marginal:
@@ -116,8 +140,10 @@ class Marginal:
             raise InputError(f"std must be >= 0, got {s!r}")
         if s == 0.0 or n == 1:
             return cls.fixed(m)
-        x, w = _gauss_hermite(n)
-        return cls(m + s * x, w)
+        x = m + s * _gauss_hermite(n)[0]
+        if not (math.isfinite(float(x[0])) and math.isfinite(float(x[-1]))):
+            return cls(x, _gauss_hermite(n)[1])  # overflow: raises the documented error
+        return cls._trusted(x, _gauss_hermite_weights(n))
 
     @classmethod
     def uniform(cls, low: float, high: float, n_points: int = 3) -> Marginal:
@@ -263,6 +289,18 @@ def _component(
     return Marginal.normal(value, nav_std if std is None else std, n_points)
 
 
+@functools.lru_cache(maxsize=8)
+def _unknown_marginals(cfg: MotionConfig) -> tuple[Marginal, Marginal, Marginal, Marginal]:
+    """The wide defaults of ``cfg`` for unknown surge, sway, heave and rates (immutable)."""
+    n = cfg.n_points
+    return (
+        Marginal.uniform(cfg.unknown_speed_low_mps, cfg.unknown_speed_high_mps, n),
+        Marginal.normal(0.0, cfg.unknown_sway_std_mps, n),
+        Marginal.normal(0.0, cfg.unknown_heave_std_mps, n),
+        Marginal.normal(0.0, cfg.unknown_rate_std_rps, n),
+    )
+
+
 def motion_distribution_from_nav(
     nav: NavState | None, config: MotionConfig | None = None
 ) -> MotionDistribution:
@@ -300,10 +338,7 @@ def motion_distribution_from_nav(
     if nav is not None and not isinstance(nav, NavState):
         raise InputError(f"nav must be a NavState or None, got {type(nav).__name__}")
     n = cfg.n_points
-    unknown_surge = Marginal.uniform(cfg.unknown_speed_low_mps, cfg.unknown_speed_high_mps, n)
-    unknown_sway = Marginal.normal(0.0, cfg.unknown_sway_std_mps, n)
-    unknown_heave = Marginal.normal(0.0, cfg.unknown_heave_std_mps, n)
-    unknown_rate = Marginal.normal(0.0, cfg.unknown_rate_std_rps, n)
+    unknown_surge, unknown_sway, unknown_heave, unknown_rate = _unknown_marginals(cfg)
     if nav is None:
         return MotionDistribution(
             unknown_surge, unknown_sway, unknown_heave, unknown_rate, unknown_rate

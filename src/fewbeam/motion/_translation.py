@@ -162,10 +162,14 @@ def translation_operator(
     hi_c3 = cuts[..., 1:] ** 3
     shell = (r_hi**3 - r_lo**3)[None, None, :, None]
     frac = (hi_c3 - lo_c3) / shell / q  # (S, Q, n_r, P)
-    mid = np.cbrt(0.5 * (lo_c3 + hi_c3))
-    nx = n[:, :, 0, None, None]
-    ny = n[:, :, 1, None, None]
-    nz = n[:, :, 2, None, None]
+    # Most pieces are empty (roots clipped onto a cell's own edges): locate only the others.
+    nonempty = frac > 0.0
+    frac = frac[nonempty]
+    mid = np.cbrt(0.5 * (lo_c3[nonempty] + hi_c3[nonempty]))
+    shape = nonempty.shape
+    nx = np.broadcast_to(n[:, :, 0, None, None], shape)[nonempty]
+    ny = np.broadcast_to(n[:, :, 1, None, None], shape)[nonempty]
+    nz = np.broadcast_to(n[:, :, 2, None, None], shape)[nonempty]
     px = mid * nx + d[0]
     py = mid * ny + d[1]
     pz = mid * nz + d[2]
@@ -175,8 +179,8 @@ def translation_operator(
         np.arange(n_sect, dtype=np.int64)[:, None, None, None] * n_r
         + np.arange(n_r, dtype=np.int64)[None, None, :, None]
     )
-    dest = np.broadcast_to(dest, frac.shape)
-    keep = (frac > 0.0) & (src >= 0)
+    dest = np.broadcast_to(dest, shape)[nonempty]
+    keep = src >= 0
     n_cells = grid.n_cells
     matrix = sp.csr_matrix(
         (frac[keep], (dest[keep], src[keep])), shape=(n_cells, n_cells), dtype=np.float64

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -13,7 +13,7 @@ from fewbeam.errors import InputError
 from fewbeam.world._boats import Boat
 from fewbeam.world._checks import FloatArray, finite_float, positive_float, vector3
 from fewbeam.world._seafloor import Seafloor
-from fewbeam.world._targets import Box, Cylinder, Sphere, Target, TetheredFloat
+from fewbeam.world._targets import Box, Cylinder, Sphere, Target, TetheredFloat, _cylinder_sdf
 from fewbeam.world._water import Surface, Water
 
 __all__ = ["World"]
@@ -23,6 +23,15 @@ _TARGET_TYPES = (Sphere, Cylinder, Box, TetheredFloat)
 #: Samples per refinement round and rounds of the convex line search along the hull axis.
 _LINE_SAMPLES = 9
 _LINE_ROUNDS = 10
+
+
+def _distance_function(target: Target, t_s: float) -> Callable[[FloatArray], FloatArray]:
+    """``target.signed_distance_m(·, t_s)``, with a float's pose computed once (same values)."""
+    if isinstance(target, TetheredFloat):
+        centre, axis = target.centre_at(t_s), target.axis_at(t_s)
+        half, radius = target.length_m / 2.0, target.radius_m
+        return lambda points: _cylinder_sdf(points, centre, axis, half, radius)
+    return lambda points: target.signed_distance_m(points, t_s)
 
 
 def _min_along_segment(
@@ -35,9 +44,10 @@ def _min_along_segment(
     """
     lo, hi = 0.0, length_m
     best = math.inf
+    distance = _distance_function(target, t_s)
     for _ in range(_LINE_ROUNDS):
         s = np.linspace(lo, hi, _LINE_SAMPLES)
-        d = target.signed_distance_m(start + s[:, None] * axis, t_s)
+        d = distance(start + s[:, None] * axis)
         k = int(np.argmin(d))
         best = min(best, float(d[k]))
         step = (hi - lo) / (_LINE_SAMPLES - 1)
