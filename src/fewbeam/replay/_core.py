@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import dataclasses
 import json
-import math
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -20,13 +19,13 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from fewbeam._health import HealthFlag
 from fewbeam.avoider import Avoider, AvoiderConfig, Decision
 from fewbeam.errors import InputError
 from fewbeam.io import Avoidance, RunLog
 from fewbeam.navigation import NavState
 from fewbeam.replay._metrics import decision_metrics, in_corridor_ned, target_ranges_m
 from fewbeam.replay._settings import ReplaySetting, avoider_config, config_from_settings_json
+from fewbeam.scenario._output import HEALTH_FLAG_NAMES, settings_json
 from fewbeam.sonar import Ping
 
 __all__ = [
@@ -55,27 +54,10 @@ DETECTION_WINDOW_M = 1.5
 #: Default corridor half-width when the log's configuration gives none (m).
 DEFAULT_CORRIDOR_HALF_WIDTH_M = 10.0
 
-#: Names of the health bits, bit 0 first (as in run logs written by fewbeam).
-HEALTH_FLAG_NAMES: tuple[str, ...] = tuple(
-    f.name for f in sorted((f for f in HealthFlag if f), key=int) if f.name
-)
-
-
-def _jsonable(value: Any) -> Any:
-    if dataclasses.is_dataclass(value) and not isinstance(value, type):
-        return {f.name: _jsonable(getattr(value, f.name)) for f in dataclasses.fields(value)}
-    if isinstance(value, tuple | list):
-        return [_jsonable(v) for v in value]
-    if isinstance(value, float) and not math.isfinite(value):
-        return str(value)
-    if isinstance(value, np.generic):
-        return value.item()
-    return value
-
 
 def config_json(config: AvoiderConfig) -> str:
     """The avoider settings as JSON text, in the run log's ``settings_json`` form."""
-    return json.dumps(_jsonable(config), sort_keys=True)
+    return settings_json(config)
 
 
 @dataclass(frozen=True, eq=False)
