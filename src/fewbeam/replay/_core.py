@@ -359,7 +359,11 @@ def _detection_metrics(
     log: RunLog, detection: npt.NDArray[np.int64], truth: TruthView | None
 ) -> dict[str, Any]:
     if truth is None:
-        return {"detection": None, "first_detection_time_s": None, "first_detection_range_m": None}
+        return {
+            "detection": None,
+            "first_map_detection_time_s": None,
+            "first_map_detection_range_m": None,
+        }
     per_beam: dict[str, dict[str, float | None]] = {}
     for b, name in enumerate(log.geometry.beam_names):
         i = int(detection[b])
@@ -371,10 +375,10 @@ def _detection_metrics(
     first = int(hits.min()) if hits.size else None
     return {
         "detection": per_beam,
-        "first_detection_time_s": None
+        "first_map_detection_time_s": None
         if first is None
         else round(float(log.ping_time_s[first]), 6),
-        "first_detection_range_m": None
+        "first_map_detection_range_m": None
         if first is None
         else round(float(truth.target_range_m[first]), 6),
     }
@@ -394,8 +398,8 @@ def recorded_metrics(log: RunLog, truth: TruthView | None) -> dict[str, Any] | N
         sens, adaptive, noise = None, False, False
     metrics.update(
         detection=None,
-        first_detection_time_s=None,
-        first_detection_range_m=None,
+        first_map_detection_time_s=None,
+        first_map_detection_range_m=None,
         sensitivity_db=sens,
         settings="recorded",
         label="recorded run",

@@ -10,8 +10,19 @@ own settings scores like the run:
   takeover at the previous ping).
 - **first_takeover_time_s / first_takeover_range_m**: time of the first takeover event
   and the clearance (hull to the nearest target surface) then; ``None`` without truth.
+- **encounter**: a maximal run of pings with a target in the corridor.
+- **first_detection_time_s / first_detection_range_m**: the first ping of an encounter
+  at which the avoider has control (a takeover already in force when the encounter began
+  counts from the encounter's start, as in ``fewbeam.scenario``), and the clearance then.
+  Unlike the first takeover, a takeover on boat noise outside every encounter does not
+  count, so this compares how early each setting reacts to the target.
 - **false alarm**: a takeover event with no target in the corridor;
-  ``false_alarm_rate`` is their number per minute of the log (``n_pings`` ping intervals).
+  ``false_alarm_events_per_min`` is their number per minute of the log (``n_pings`` ping
+  intervals). ``false_takeover_s_per_min`` is the time under takeover with no target in
+  the corridor (pings × ping interval) per minute of the log, and ``false_alarm_rate``
+  is this time-based rate: counting events is not monotone in the sensitivity, as a more
+  sensitive setting holds control longer and merges several alarms into one event, while
+  the time under a false takeover only grows with the evidence read as obstacles.
 - **command_changes**: pings whose command differs from the previous ping's (the paper's
   port/starboard switching; ``straight`` when the helm has control).
 - **detection per beam**: the first ping, while a target is in the corridor, at which
@@ -111,6 +122,19 @@ def _num(x: float | None) -> float | None:
     return round(float(x), 6)
 
 
+def _first_encounter_takeover(takeover: BoolArray, ahead: BoolArray) -> int | None:
+    """First ping with a target in the corridor and the avoider in control, or ``None``.
+
+    A takeover in force when an encounter begins counts from the encounter's first ping
+    (the ping itself is then under takeover), as ``fewbeam.scenario`` scores encounters.
+
+    >>> _first_encounter_takeover(np.array([1, 0, 0, 1, 1], bool), np.array([0, 0, 1, 1, 1], bool))
+    3
+    """
+    hit = np.flatnonzero(takeover & ahead)
+    return int(hit[0]) if hit.size else None
+
+
 def decision_metrics(
     ping_time_s: FloatArray,
     ping_interval_s: float,
@@ -155,7 +179,11 @@ def decision_metrics(
         "first_takeover_range_m": None,
         "takeover_fraction": _num(float(tk.mean())) if n else 0.0,
         "takeover_count": int(starts.size),
+        "first_detection_time_s": None,
+        "first_detection_range_m": None,
         "false_alarm_count": None,
+        "false_alarm_events_per_min": None,
+        "false_takeover_s_per_min": None,
         "false_alarm_rate": None,
         "false_alarm_times_s": None,
         "command_changes": int(sum(a != b for a, b in itertools.pairwise(actions))),
@@ -166,7 +194,14 @@ def decision_metrics(
         assert clearance_m is not None
         false_events = [int(i) for i in starts if not any_in_corridor[i]]
         out["first_takeover_range_m"] = None if first is None else _num(clearance_m[first])
+        ahead = np.asarray(any_in_corridor, dtype=np.bool_)
+        det = _first_encounter_takeover(tk, ahead)
+        out["first_detection_time_s"] = None if det is None else _num(ping_time_s[det])
+        out["first_detection_range_m"] = None if det is None else _num(clearance_m[det])
+        false_s_per_min = float(np.count_nonzero(tk & ~ahead)) * ping_interval_s / minutes
         out["false_alarm_count"] = len(false_events)
-        out["false_alarm_rate"] = _num(len(false_events) / minutes)
+        out["false_alarm_events_per_min"] = _num(len(false_events) / minutes)
+        out["false_takeover_s_per_min"] = _num(false_s_per_min)
+        out["false_alarm_rate"] = _num(false_s_per_min)
         out["false_alarm_times_s"] = [_num(ping_time_s[i]) for i in false_events]
     return out
