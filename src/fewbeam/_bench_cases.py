@@ -87,11 +87,12 @@ class StepSequence:
     seed: int
 
     @classmethod
-    def make(cls, geometry: SonarGeometry, n: int, seed: int) -> StepSequence:
+    def make(cls, geometry: SonarGeometry, n: int, seed: int, walk: float = 1.0) -> StepSequence:
+        """``n`` pings; ``walk`` scales the random walks' steps (0.005 m/s, 0.002 rad/s)."""
         rng = np.random.default_rng(seed)
-        speed = np.clip(SPEED_MPS + np.cumsum(rng.normal(0.0, 0.005, n)), 0.8, 2.2)
-        sway = np.clip(np.cumsum(rng.normal(0.0, 0.002, n)), -0.2, 0.2)
-        yaw = np.clip(np.cumsum(rng.normal(0.0, 0.002, n)), -0.2, 0.2)
+        speed = np.clip(SPEED_MPS + np.cumsum(rng.normal(0.0, 0.005 * walk, n)), 0.8, 2.2)
+        sway = np.clip(np.cumsum(rng.normal(0.0, 0.002 * walk, n)), -0.2, 0.2)
+        yaw = np.clip(np.cumsum(rng.normal(0.0, 0.002 * walk, n)), -0.2, 0.2)
         dt = geometry.ping_interval_s
         navs = tuple(
             NavState(
@@ -413,6 +414,7 @@ def bench_avoider(
     with_checks: bool = True,
     with_oracles: bool = False,
     progress: Progress | None = None,
+    walk: float = 1.0,
 ) -> dict[str, Any]:
     """Time ``Avoider.step`` and its parts over ``n_pings`` pings after a warm-up.
 
@@ -426,7 +428,7 @@ def bench_avoider(
     """
     cfg = AvoiderConfig(representation=representation)  # type: ignore[arg-type]
     n_lead = cfg.background_min_pings + 10
-    seq = StepSequence.make(geometry, n_pings + n_lead, seed)
+    seq = StepSequence.make(geometry, n_pings + n_lead, seed, walk)
     out: dict[str, Any] = {
         "geometry": f"{geometry.n_beams} beams x {geometry.n_bins} bins",
         "representation": representation,
@@ -442,21 +444,28 @@ def bench_avoider(
     small = len(seq) * geometry.n_beams * geometry.n_bins <= 5_000_000
     pings = list(seq.pings()) if small else None
     times = np.empty(n_pings)
+    cpu = 0.0
     takeovers = 0
-    c0 = time.process_time()
     it = iter(pings) if pings is not None else seq.pings()
     for i, nav in enumerate(seq.navs):
         ping = next(it)
         if i < n_lead:
             av.step(ping, nav, WAYPOINT)
             continue
+        c0 = time.process_time()
         t0 = time.perf_counter()
         d = av.step(ping, nav, WAYPOINT)
         times[i - n_lead] = time.perf_counter() - t0
+        cpu += time.process_time() - c0
         takeovers += d.takeover
-    cpu = time.process_time() - c0
     step = stats_us(times)
-    step["process_time_mean"] = cpu / len(seq) * 1e6
+    # CPU time of the timed steps (excludes time spent waiting for a core on a busy machine).
+    step["process_time_mean"] = cpu / n_pings * 1e6
+    # Means of 10 consecutive steps; their minimum is robust to other processes' bursts.
+    chunks = (
+        times[: n_pings - n_pings % 10].reshape(-1, 10).mean(axis=1) if n_pings >= 10 else times
+    )
+    step["min_chunk_mean"] = float(chunks.min() * 1e6)
     step["realtime_margin"] = geometry.ping_interval_s / (step["p99"] * 1e-6)
     out["step_us"] = step
     out["takeover_fraction"] = takeovers / n_pings

@@ -185,6 +185,23 @@ _ALL = (
 )
 
 
+def _importtime_s(module: str, repeats: int) -> float:
+    """``python -X importtime``'s cumulative time of ``module`` (s), min over repeats."""
+    best = math.inf
+    for _ in range(repeats):
+        out = subprocess.run(
+            [sys.executable, "-X", "importtime", "-c", f"import {module}"],
+            check=True,
+            capture_output=True,
+            text=True,
+        )
+        for line in out.stderr.splitlines():
+            parts = line.split("|")
+            if len(parts) == 3 and parts[2].strip() == module:
+                best = min(best, int(parts[1]) * 1e-6)
+    return best
+
+
 def bench_imports(repeats: int) -> dict[str, Any]:
     """Cold import of the onboard core and of the whole toolkit, in fresh interpreters."""
     out = subprocess.run(
@@ -197,6 +214,7 @@ def bench_imports(repeats: int) -> dict[str, Any]:
     return {
         "onboard_core": core["min_s"],
         "fewbeam_all": everything["min_s"],
+        "onboard_core_importtime_s": _importtime_s("fewbeam", repeats),
         "onboard_core_first_s": core["first_s"],
         "fewbeam_all_first_s": everything["first_s"],
         "interpreter_start_s": core["interpreter_s"],
@@ -289,6 +307,11 @@ def _exponent(cells: list[int], us: list[float]) -> float:
     return float(slope)
 
 
+#: The scaling cases' navigation wanders a tenth as fast (new values every ping, but fewer
+#: lattice corners to build operators for on the large grids before timing).
+_SCALING_WALK = 0.1
+
+
 def bench_scaling(mode: _Mode, progress: Progress | None) -> dict[str, Any]:
     """The step for 219/438/876 bins (2 × 2-D and 3-D) and 9/33/128-beam fans (2 × 2-D)."""
     base = SonarGeometry.paper_9beam()
@@ -297,7 +320,14 @@ def bench_scaling(mode: _Mode, progress: Progress | None) -> dict[str, Any]:
         row = {}
         g_bins = base.with_bins(n_bins)  # the same 50 m in finer bins
         for rep in ("2x2d", "3d"):
-            r = bench_avoider(g_bins, rep, mode.scaling_pings, with_checks=False, progress=progress)
+            r = bench_avoider(
+                g_bins,
+                rep,
+                mode.scaling_pings,
+                with_checks=False,
+                progress=progress,
+                walk=_SCALING_WALK,
+            )
             row[rep] = {
                 "n_cells": r["n_cells"],
                 "step_us": r["step_us"],
@@ -316,7 +346,9 @@ def bench_scaling(mode: _Mode, progress: Progress | None) -> dict[str, Any]:
     beams: dict[str, Any] = {"cases": {}}
     for n_beams in (9, 33, 128):
         g = SonarGeometry.uniform_fan(n_beams, n_bins=mode.fan_bins)
-        r = bench_avoider(g, "2x2d", mode.scaling_pings, with_checks=False, progress=progress)
+        r = bench_avoider(
+            g, "2x2d", mode.scaling_pings, with_checks=False, progress=progress, walk=_SCALING_WALK
+        )
         beams["cases"][str(n_beams)] = {
             "geometry": r["geometry"],
             "n_cells": r["n_cells"],
@@ -457,6 +489,10 @@ def format_table(report: BenchReport) -> str:
     for rep, s in r["avoider_step_us"].items():
         row(f"Avoider.step prototype {rep} (us)", s)
         lines.append(f"{'  real-time margin (interval / p99)':44s} {s['realtime_margin']:>9.0f}x")
+        lines.append(
+            f"{'  CPU-time mean; best mean of 10 steps':44s} {_fmt(s['process_time_mean']):>9s} "
+            f"{_fmt(s['min_chunk_mean']):>9s}"
+        )
         for part in ("propagation", "measurement_update", "decision"):
             row(f"  {part.replace('_', ' ')}", r["avoider_parts_us"][rep][part])
     row("simulate_ping, field-trial world (us)", r["simulate_ping_us"])
@@ -488,8 +524,9 @@ def format_table(report: BenchReport) -> str:
     imp = r["import_s"]
     lines.append("")
     lines.append(
-        f"import: onboard core {imp['onboard_core']:.2f} s, whole toolkit "
-        f"{imp['fewbeam_all']:.2f} s (beyond interpreter start {imp['interpreter_start_s']:.2f} s)"
+        f"import: onboard core {imp['onboard_core']:.2f} s (-X importtime "
+        f"{imp['onboard_core_importtime_s']:.2f} s), whole toolkit {imp['fewbeam_all']:.2f} s; "
+        f"beyond an interpreter start of {imp['interpreter_start_s']:.2f} s"
     )
     if r["oracle_speedup"]:
         lines.append("")
