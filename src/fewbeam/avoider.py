@@ -453,6 +453,8 @@ class _Step:
         self.counts = {"missing": 0, "invalid": 0, "saturated": 0}
         self.dead: tuple[str, ...] = ()
         self.noisy: tuple[str, ...] = ()
+        # Levels the background learns when boat-noise rejection changed the map's levels.
+        self.background_levels: FloatArray | None = None
         self.speed = avoider.config.nominal_speed_mps
 
     def flag(self, f: HealthFlag, message: str) -> None:
@@ -575,6 +577,11 @@ class _Step:
         if resent:
             lv[:] = np.nan
         if cfg.boat_noise_rejection and av._background.ready:
+            # Broadband noise is part of the background (H0), not an obstacle: the
+            # estimator learns every beam-ping as received, flagged or lifted, so that it
+            # catches up with lasting noise and the test below only covers its lag. Only
+            # the map reads the noise-screened levels.
+            self.background_levels = lv.copy()
             excess = np.where(np.isfinite(lv), lv - av._background.background_db, np.nan)
             rows = np.isfinite(excess).any(axis=1)  # nanmedian warns on an all-NaN row
             raised = np.full(g.n_beams, np.nan)
@@ -728,7 +735,8 @@ class _Step:
             # strong evidence is left out (an H0 sample passes 5 nats with probability
             # about 2.5e-4 at 7 dB), so the estimate is not biased low.
             exclude = result.llr > _EXCLUDE_LLR
-        av._background.update(levels, t, exclude=exclude)
+        learn = levels if self.background_levels is None else self.background_levels
+        av._background.update(learn, t, exclude=exclude)
 
     def _decide(self, t: float) -> Decision:
         av, cfg = self.av, self.cfg

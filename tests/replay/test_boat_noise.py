@@ -53,10 +53,14 @@ def test_broadband_noise_is_kept_from_the_map(raise_db: float) -> None:
     # Without rejection the noise raises the whole beam (hundreds of cells a trajectory
     # sweeps); with it the beam stays as in quiet water.
     assert _port_cells(off).mean() > 100 * _port_cells(on).mean()
-    assert _port_cells(on).mean() < 5 * _port_cells(quiet).mean()
+    # The background learns lasting noise (it is H0), so once a beam-ping is no longer
+    # flagged it is read against an estimate still catching up: what evidence is left
+    # stays far below the occupancy read as a detection (0.5), while off it fills the beam.
+    assert _port_cells(on).max() < 0.05 < _port_cells(off).max()
+    assert _port_cells(on).mean() < 20 * _port_cells(quiet).mean()
     assert np.median(_port_cells(on)) <= on.config.prior  # no evidence of obstacles
-    if raise_db > 3.0:  # strong noise: the beam-pings are left out and flagged
-        assert all(HealthFlag.BEAM_NOISE in f for f in flags[41:])
+    if raise_db > 3.0:  # strong noise: left out and flagged while the background lags
+        assert all(HealthFlag.BEAM_NOISE in f for f in flags[41:60])
     assert all(nb in ((), ("H-1",)) for nb in noisy)
     assert not any(HealthFlag.BEAM_NOISE in f for f in flags[:40])
 

@@ -33,14 +33,15 @@ def _m(result: ReplayResult, k: int, key: str) -> float:
 
 
 def test_high_sensitivity_takes_over_first_at_the_greatest_range(result: ReplayResult) -> None:
-    t = [_m(result, k, "first_takeover_time_s") for k in range(3)]
-    r = [_m(result, k, "first_takeover_range_m") for k in range(3)]
+    t = [_m(result, k, "first_detection_time_s") for k in range(3)]
+    r = [_m(result, k, "first_detection_range_m") for k in range(3)]
     assert t[0] < t[1] < t[2]
     assert r[0] > r[1] > r[2]
-    # Each first takeover is the target's, not a false alarm.
+    # Each first detection is a ping under takeover with the target in the corridor.
+    assert result.truth is not None
     for k in range(3):
-        i = int(np.argmax(result.results[k].avoidance.takeover))
-        assert result.truth is not None
+        i = int(np.argmin(np.abs(result.log.ping_time_s - t[k])))
+        assert result.results[k].avoidance.takeover[i]
         assert result.truth.in_corridor[i]
 
 
@@ -48,6 +49,11 @@ def test_high_sensitivity_has_the_most_false_alarms(result: ReplayResult) -> Non
     fa = [_m(result, k, "false_alarm_rate") for k in range(3)]
     assert fa[0] > fa[1] >= fa[2]
     assert fa[0] > fa[2]
+    # The rate is the time under a false takeover per minute, beside the event count.
+    for k in range(3):
+        m = result.results[k].metrics
+        assert m["false_alarm_rate"] == m["false_takeover_s_per_min"]
+        assert (m["false_alarm_count"] > 0) == (m["false_takeover_s_per_min"] > 0)
     # The false alarms are the boat noise's: during or just after a boat's pass.
     for k in range(3):
         for t in result.results[k].metrics["false_alarm_times_s"]:
@@ -65,7 +71,7 @@ def test_boat_noise_rejection_cuts_false_alarms_without_delaying_detection(
 ) -> None:
     plain, rejecting = result.results[0], result.results[3]
     assert _m(result, 3, "false_alarm_rate") < _m(result, 0, "false_alarm_rate")
-    assert _m(result, 3, "first_takeover_time_s") <= _m(result, 0, "first_takeover_time_s")
+    assert _m(result, 3, "first_detection_time_s") <= _m(result, 0, "first_detection_time_s")
     assert (
         rejecting.metrics["detection"]["C"]["range_m"] >= plain.metrics["detection"]["C"]["range_m"]
     )
