@@ -172,7 +172,8 @@ class OccupancyGrid:
             raise InputError(
                 f"probability must have the grid's shape {self._grid.shape}, got {p.shape}"
             )
-        if not np.all(np.isfinite(p)) or np.any(p < 0.0) or np.any(p > 1.0):
+        lo, hi = (float(p.min()), float(p.max())) if p.size else (0.0, 0.0)
+        if not (lo >= 0.0 and hi <= 1.0):  # False for NaN; ±inf are out of range
             raise InputError("probability must be finite and within [0, 1]")
         self._probability = None
         self._log_odds[...] = logit(np.clip(p, self._p_min, self._p_max))

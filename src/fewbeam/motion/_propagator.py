@@ -261,9 +261,25 @@ class Propagator:
         product of the marginals is formed: its spread is below the map's resolution, and
         without the collapse the navigation noise of every ping would give new lattice keys
         and force new operators (see :class:`MotionConfig`).
+
+        The result depends only on the distribution, ``tau_s`` and the lattice settings,
+        so it is memoised on the distribution: the two grids of a 2 x 2-D map propagated
+        with one distribution compute it once (the dictionary is never modified).
         """
         step = self._cfg.displacement_step_m
         collapse = max(step, self._cfg.collapse_spread_m)
+        memo: dict[tuple[float, float, float], dict[Key3, float]] = (
+            distribution.__dict__.setdefault("_merged_keys_memo", {})
+        )
+        key = (tau_s, step, collapse)
+        found = memo.get(key)
+        if found is None:
+            found = memo[key] = self._compute_merged_keys(distribution, tau_s, step, collapse)
+        return found
+
+    def _compute_merged_keys(
+        self, distribution: MotionDistribution, tau_s: float, step: float, collapse: float
+    ) -> dict[Key3, float]:
         lows, fracs, ws = [], [], []
         for marginal in (distribution.surge, distribution.sway, distribution.heave):
             nodes = marginal.nodes * tau_s
