@@ -307,19 +307,38 @@ def cmd_import(bag: Path, to: Path, layout: str) -> int:
 
 
 def cmd_campaign(
-    campaign: Path, workers: int | None, scheduler: str | None, out: Path | None
+    campaign: str,
+    workers: int | None,
+    scheduler: str | None,
+    out: Path | None,
+    only: Sequence[str] = (),
 ) -> int:
-    """Run a Monte Carlo campaign (serial, local Dask workers, or a Dask scheduler)."""
-    _existing(campaign, "campaign file")
+    """Run a Monte Carlo campaign (serial, local Dask workers, or a Dask scheduler).
+
+    ``campaign`` is a file or the name of a shipped campaign (``fewbeam campaign beams``).
+    Exit 1 when some runs are still missing at the end (run the command again to do them).
+    """
     if workers is not None and scheduler is not None:
         raise InputError("--workers and --scheduler: give one or the other, not both")
-    if workers is not None and workers < 1:
-        raise InputError(f"--workers: expected an integer >= 1 (got {workers})")
+    if workers is not None and workers < 0:
+        raise InputError(f"--workers: expected an integer >= 0 (got {workers})")
+    load_campaign = _entry("load_campaign", "campaign")
     run_campaign = _entry("campaign", "campaign")
-    out_dir = out if out is not None else Path("runs") / campaign.stem
-    result = run_campaign(campaign, out_dir, workers=workers, scheduler=scheduler)
-    _stdout().print(str(result) if result is not None else f"results in {out_dir}")
-    return EXIT_OK
+    from fewbeam.campaign import rich_progress
+
+    spec = load_campaign(campaign)  # validates before anything is written
+    out_dir = out if out is not None else Path("runs") / Path(campaign).stem
+    with rich_progress(_stderr()) as progress:
+        result = run_campaign(
+            spec,
+            out_dir,
+            workers=workers,
+            scheduler=scheduler,
+            progress=progress,
+            only=list(only) or None,
+        )
+    _stdout().print(str(result))
+    return EXIT_OK if getattr(result, "complete", True) else EXIT_FAILURE
 
 
 def cmd_bench(quick: bool, json_file: Path | None) -> int:
@@ -489,17 +508,23 @@ def _import(
 
 @app.command("campaign")
 def _campaign(
-    campaign: Annotated[Path, typer.Argument(help="A campaign file (TOML).")],
+    campaign: Annotated[
+        str, typer.Argument(help="A campaign file (TOML) or a shipped campaign's name.")
+    ],
     workers: Annotated[
-        int | None, typer.Option("--workers", help="Local worker processes.")
+        int | None,
+        typer.Option("--workers", help="Local worker processes (0: serial, no Dask)."),
     ] = None,
     scheduler: Annotated[
         str | None, typer.Option("--scheduler", help="Address of a Dask scheduler.")
     ] = None,
     out: OutOption = None,
+    only: Annotated[
+        list[str] | None, typer.Option("--only", help="Run only this run id (repeatable).")
+    ] = None,
 ) -> None:
     """Run a Monte Carlo campaign; results as Parquet, resumable."""
-    _finish("campaign", lambda: cmd_campaign(campaign, workers, scheduler, out))
+    _finish("campaign", lambda: cmd_campaign(campaign, workers, scheduler, out, only or []))
 
 
 @app.command("bench")

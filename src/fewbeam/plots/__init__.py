@@ -6,6 +6,13 @@ results. Every function returns a matplotlib Figure; :func:`save_figure` writes 
 atomically.
 """
 
+from fewbeam.plots._campaign import (
+    campaign_figures,
+    plot_clearance_histograms,
+    plot_collision_rates,
+    plot_detection_ranges,
+    plot_tradeoff,
+)
 from fewbeam.plots._replay import (
     plot_replay_detection,
     plot_replay_echogram,
@@ -27,6 +34,10 @@ __all__ = [
     "ACTION_STYLE",
     "HELM_LABEL",
     "action_colour",
+    "campaign_figures",
+    "plot_clearance_histograms",
+    "plot_collision_rates",
+    "plot_detection_ranges",
     "plot_echogram",
     "plot_level_breakdown",
     "plot_map_slices",
@@ -36,6 +47,7 @@ __all__ = [
     "plot_replay_maps",
     "plot_replay_paths",
     "plot_risk",
+    "plot_tradeoff",
     "replay_figures",
     "run_figures",
     "save_figure",
