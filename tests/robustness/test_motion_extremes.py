@@ -4,16 +4,15 @@ The avoider no longer hands such distributions to the propagator (implausible na
 falls back to the wide defaults), but ``Propagator.propagate`` is public. Any displacement
 beyond the map's reach moves every cell out of the field of view: the result must be the
 prior everywhere. ``Propagator._merged_keys`` casts ``d / displacement_step_m`` to int64
-and packs three 21-bit keys into one integer: a displacement beyond 2**20 steps (5.2 km at
-the default 5 mm step) wraps around (a 2**22-step shift decodes as no shift at all), and
-one beyond the int64 range warns "invalid value encountered in cast" (an error under
-``-W error``). Fix: clip ``d`` to +-(max range + one step) before ``np.rint``.
+and packs three 21-bit keys into one integer: a displacement beyond 2**20 steps would wrap
+around (a 2**22-step shift decoding as no shift at all), and one beyond the int64 range would
+warn "invalid value encountered in cast"; the propagator clips each component to just beyond
+the map's reach first. These tests were strict expected failures until that fix.
 """
 
 from __future__ import annotations
 
 import numpy as np
-import pytest
 
 from fewbeam import SonarGeometry
 from fewbeam.map import PolarGrid
@@ -35,17 +34,10 @@ def test_a_shift_beyond_the_map_gives_the_prior() -> None:
     np.testing.assert_allclose(_propagate(6000.0), PRIOR)  # 600 m: fine
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="motion: _merged_keys packs 21-bit keys; a 2**22-step shift wraps to no shift",
-)
 def test_a_shift_of_2_to_the_22_steps_gives_the_prior() -> None:
     surge = 2**22 * MotionConfig().displacement_step_m / TAU_S  # 21 km in one interval
     np.testing.assert_allclose(_propagate(surge), PRIOR)
 
 
-@pytest.mark.xfail(
-    strict=True, reason="motion: _merged_keys casts a non-representable float to int64"
-)
 def test_an_absurd_shift_gives_the_prior() -> None:
     np.testing.assert_allclose(_propagate(1e300), PRIOR)

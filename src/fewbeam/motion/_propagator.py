@@ -281,8 +281,11 @@ class Propagator:
         self, distribution: MotionDistribution, tau_s: float, step: float, collapse: float
     ) -> dict[Key3, float]:
         lows, fracs, ws = [], [], []
+        # Beyond the map's reach every displacement empties the map alike; clipping there
+        # keeps the lattice keys within their 21 bits and every value castable.
+        reach = float(self._grid.range_edges_m[-1]) + 2.0 * step
         for marginal in (distribution.surge, distribution.sway, distribution.heave):
-            nodes = marginal.nodes * tau_s
+            nodes = np.clip(marginal.nodes * tau_s, -reach, reach)
             if float(nodes.max() - nodes.min()) < collapse:
                 nodes, w = np.array([float(marginal.weights @ nodes)]), np.ones(1)
             else:
