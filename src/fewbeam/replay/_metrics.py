@@ -18,11 +18,12 @@ own settings scores like the run:
   count, so this compares how early each setting reacts to the target.
 - **false alarm**: a takeover event with no target in the corridor;
   ``false_alarm_events_per_min`` is their number per minute of the log (``n_pings`` ping
-  intervals). ``false_takeover_s_per_min`` is the time under takeover with no target in
-  the corridor (pings × ping interval) per minute of the log, and ``false_alarm_rate``
-  is this time-based rate: counting events is not monotone in the sensitivity, as a more
-  sensitive setting holds control longer and merges several alarms into one event, while
-  the time under a false takeover only grows with the evidence read as obstacles.
+  intervals). ``false_takeover_s_per_min`` is the time under false alarms (pings of those
+  events with no target in the corridor, × the ping interval) per minute of the log, and
+  ``false_alarm_rate`` is this time-based rate: counting events is not monotone in the
+  sensitivity, as a more sensitive setting holds control longer and merges several alarms
+  into one event, while the time under a false takeover grows with the evidence read as
+  obstacles.
 - **command_changes**: pings whose command differs from the previous ping's (the paper's
   port/starboard switching; ``straight`` when the helm has control).
 - **detection per beam**: the first ping, while a target is in the corridor, at which
@@ -135,6 +136,24 @@ def _first_encounter_takeover(takeover: BoolArray, ahead: BoolArray) -> int | No
     return int(hit[0]) if hit.size else None
 
 
+def _false_takeover_pings(takeover: BoolArray, ahead: BoolArray) -> int:
+    """Pings under a false alarm: in a takeover event that began with no target in the
+    corridor, and with none in it at that ping (the tail of a genuine avoidance, after
+    the target has left the corridor, is not a false alarm).
+
+    >>> tk, ahead = np.array([1, 1, 0, 1, 1, 1], bool), np.array([0, 0, 0, 1, 0, 0], bool)
+    >>> _false_takeover_pings(tk, ahead)
+    2
+    """
+    padded = np.concatenate([[False], takeover, [False]])
+    edges = np.flatnonzero(np.diff(padded.astype(np.int8)))
+    n = 0
+    for s, e in zip(edges[::2], edges[1::2], strict=True):
+        if not ahead[s]:
+            n += int(np.count_nonzero(~ahead[s:e]))
+    return n
+
+
 def decision_metrics(
     ping_time_s: FloatArray,
     ping_interval_s: float,
@@ -198,7 +217,7 @@ def decision_metrics(
         det = _first_encounter_takeover(tk, ahead)
         out["first_detection_time_s"] = None if det is None else _num(ping_time_s[det])
         out["first_detection_range_m"] = None if det is None else _num(clearance_m[det])
-        false_s_per_min = float(np.count_nonzero(tk & ~ahead)) * ping_interval_s / minutes
+        false_s_per_min = _false_takeover_pings(tk, ahead) * ping_interval_s / minutes
         out["false_alarm_count"] = len(false_events)
         out["false_alarm_events_per_min"] = _num(len(false_events) / minutes)
         out["false_takeover_s_per_min"] = _num(false_s_per_min)
