@@ -87,11 +87,15 @@ class StepSequence:
     seed: int
 
     @classmethod
-    def make(cls, geometry: SonarGeometry, n: int, seed: int, walk: float = 1.0) -> StepSequence:
-        """``n`` pings; ``walk`` scales the random walks' steps (0.005 m/s, 0.002 rad/s)."""
+    def make(
+        cls, geometry: SonarGeometry, n: int, seed: int, walk: float = 1.0, sway: bool = True
+    ) -> StepSequence:
+        """``n`` pings; ``walk`` scales the random walks' steps (0.005 m/s, 0.002 rad/s);
+        ``sway=False`` keeps the sway at zero (fewer lattice corners on large grids)."""
         rng = np.random.default_rng(seed)
         speed = np.clip(SPEED_MPS + np.cumsum(rng.normal(0.0, 0.005 * walk, n)), 0.8, 2.2)
-        sway = np.clip(np.cumsum(rng.normal(0.0, 0.002 * walk, n)), -0.2, 0.2)
+        sway_walk = np.cumsum(rng.normal(0.0, 0.002 * walk, n)) * (1.0 if sway else 0.0)
+        sway_mps = np.clip(sway_walk, -0.2, 0.2)
         yaw = np.clip(np.cumsum(rng.normal(0.0, 0.002 * walk, n)), -0.2, 0.2)
         dt = geometry.ping_interval_s
         navs = tuple(
@@ -99,7 +103,7 @@ class StepSequence:
                 t_s=i * dt,
                 speed_mps=float(speed[i]),
                 speed_std_mps=0.05,
-                sway_mps=float(sway[i]),
+                sway_mps=float(sway_mps[i]),
                 sway_std_mps=0.05,
                 heave_mps=0.0,
                 heave_std_mps=0.05,
@@ -415,6 +419,7 @@ def bench_avoider(
     with_oracles: bool = False,
     progress: Progress | None = None,
     walk: float = 1.0,
+    sway: bool = True,
 ) -> dict[str, Any]:
     """Time ``Avoider.step`` and its parts over ``n_pings`` pings after a warm-up.
 
@@ -428,7 +433,7 @@ def bench_avoider(
     """
     cfg = AvoiderConfig(representation=representation)  # type: ignore[arg-type]
     n_lead = cfg.background_min_pings + 10
-    seq = StepSequence.make(geometry, n_pings + n_lead, seed, walk)
+    seq = StepSequence.make(geometry, n_pings + n_lead, seed, walk, sway)
     out: dict[str, Any] = {
         "geometry": f"{geometry.n_beams} beams x {geometry.n_bins} bins",
         "representation": representation,

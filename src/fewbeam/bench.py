@@ -307,8 +307,8 @@ def _exponent(cells: list[int], us: list[float]) -> float:
     return float(slope)
 
 
-#: The scaling cases' navigation wanders a tenth as fast (new values every ping, but fewer
-#: lattice corners to build operators for on the large grids before timing).
+#: The scaling cases' navigation wanders a tenth as fast, without sway (new speeds and yaw
+#: rates every ping, but fewer lattice corners to build operators for on large grids).
 _SCALING_WALK = 0.1
 
 
@@ -327,6 +327,7 @@ def bench_scaling(mode: _Mode, progress: Progress | None) -> dict[str, Any]:
                 with_checks=False,
                 progress=progress,
                 walk=_SCALING_WALK,
+                sway=False,
             )
             row[rep] = {
                 "n_cells": r["n_cells"],
@@ -347,7 +348,13 @@ def bench_scaling(mode: _Mode, progress: Progress | None) -> dict[str, Any]:
     for n_beams in (9, 33, 128):
         g = SonarGeometry.uniform_fan(n_beams, n_bins=mode.fan_bins)
         r = bench_avoider(
-            g, "2x2d", mode.scaling_pings, with_checks=False, progress=progress, walk=_SCALING_WALK
+            g,
+            "2x2d",
+            mode.scaling_pings,
+            with_checks=False,
+            progress=progress,
+            walk=_SCALING_WALK,
+            sway=False,
         )
         beams["cases"][str(n_beams)] = {
             "geometry": r["geometry"],
