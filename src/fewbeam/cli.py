@@ -266,10 +266,12 @@ def _print_replay(summary: dict[str, Any], out_dir: Path) -> None:
     """One row per setting of a replay summary."""
     columns = (
         ("label", "setting"),
+        ("first_detection_time_s", "first detection (s)"),
+        ("first_detection_range_m", "at clearance (m)"),
         ("first_takeover_time_s", "first takeover (s)"),
-        ("first_takeover_range_m", "range (m)"),
         ("takeover_fraction", "takeover fraction"),
-        ("false_alarm_rate", "false alarms / min"),
+        ("false_alarm_rate", "false takeover s / min"),
+        ("false_alarm_events_per_min", "false alarms / min"),
         ("command_changes", "command changes"),
     )
     table = Table(box=None)
