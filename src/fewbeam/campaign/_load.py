@@ -7,14 +7,20 @@ import hashlib
 import importlib.resources
 import json
 import os
-import weakref
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
 from fewbeam.campaign._config import Campaign
 from fewbeam.errors import ConfigError
-from fewbeam.io._toml import ConfigProblem, load_toml, loads_toml, raise_problems, validate_config
+from fewbeam.io._toml import (
+    ConfigProblem,
+    SourceRegistry,
+    load_toml,
+    loads_toml,
+    raise_problems,
+    validate_config,
+)
 
 __all__ = [
     "HULL_RADIUS_M",
@@ -30,7 +36,7 @@ __all__ = [
 #: Hull radius of each vehicle model (m), the scenario file's defaults.
 HULL_RADIUS_M = {"kinematic": 0.15, "remus100": 0.095}
 
-_SOURCES: dict[int, tuple[weakref.ref[Campaign], str]] = {}
+_SOURCES: SourceRegistry[Campaign] = SourceRegistry()
 
 
 def _shipped_dir() -> Any:
@@ -140,17 +146,13 @@ def campaign_from_dict(
     """
     campaign = validate_config(Campaign, data, source, overrides=overrides)
     raise_problems(_cross_checks(campaign), source)
-    key = id(campaign)
-    _SOURCES[key] = (weakref.ref(campaign, lambda _: _SOURCES.pop(key, None)), source)
+    _SOURCES.remember(campaign, source)
     return campaign
 
 
 def campaign_source(campaign: Campaign) -> str:
     """The file (or other origin) a campaign was loaded from, for messages."""
-    entry = _SOURCES.get(id(campaign))
-    if entry is not None and entry[0]() is campaign:
-        return entry[1]
-    return f"campaign {campaign.campaign.name!r}"
+    return _SOURCES.source(campaign, f"campaign {campaign.campaign.name!r}")
 
 
 def campaign_to_dict(campaign: Campaign) -> dict[str, Any]:

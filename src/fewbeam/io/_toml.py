@@ -37,9 +37,10 @@ import re
 import tomllib
 import types
 import typing
+import weakref
 from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import Any, TypeVar
+from typing import Any, Generic, TypeVar
 
 import pydantic
 
@@ -47,6 +48,7 @@ from fewbeam.errors import ConfigError
 
 __all__ = [
     "ConfigProblem",
+    "SourceRegistry",
     "apply_overrides",
     "format_key",
     "format_value",
@@ -583,3 +585,26 @@ def validate_config(
         problems = _problems_from_validation(model, exc, overridden)
     raise_problems(problems, source)
     raise AssertionError("unreachable")  # pragma: no cover
+
+
+class SourceRegistry(Generic[M]):
+    """Which file each validated configuration came from, for error messages.
+
+    Validated models are frozen and compare by value, so the origin cannot live on them; it
+    is kept here by identity, weakly (an entry goes with its model).
+    """
+
+    def __init__(self) -> None:
+        self._entries: dict[int, tuple[weakref.ref[M], str]] = {}
+
+    def remember(self, model: M, source: str) -> None:
+        """Record that ``model`` was loaded from ``source``."""
+        key = id(model)
+        self._entries[key] = (weakref.ref(model, lambda _: self._entries.pop(key, None)), source)
+
+    def source(self, model: M, default: str) -> str:
+        """Where ``model`` came from, or ``default`` when it was built in code."""
+        entry = self._entries.get(id(model))
+        if entry is not None and entry[0]() is model:
+            return entry[1]
+        return default

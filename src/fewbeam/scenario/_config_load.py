@@ -5,7 +5,6 @@ from __future__ import annotations
 import difflib
 import importlib.resources
 import os
-import weakref
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
@@ -13,6 +12,7 @@ from typing import Any
 from fewbeam.errors import ConfigError
 from fewbeam.io._toml import (
     ConfigProblem,
+    SourceRegistry,
     format_key,
     load_toml,
     loads_toml,
@@ -37,7 +37,7 @@ __all__ = [
 ]
 
 #: Where each loaded scenario came from, by identity (weak: a scenario's lifetime is its own).
-_SOURCES: dict[int, tuple[weakref.ref[Scenario], str]] = {}
+_SOURCES: SourceRegistry[Scenario] = SourceRegistry()
 
 
 def _shipped_dir() -> Any:
@@ -151,17 +151,13 @@ def scenario_from_dict(
     """
     scenario = validate_config(Scenario, data, source, overrides=overrides)
     raise_problems(_cross_checks(scenario), source)
-    key = id(scenario)
-    _SOURCES[key] = (weakref.ref(scenario, lambda _: _SOURCES.pop(key, None)), source)
+    _SOURCES.remember(scenario, source)
     return scenario
 
 
 def scenario_source(scenario: Scenario) -> str:
     """The file (or other origin) a scenario was loaded from, for messages."""
-    entry = _SOURCES.get(id(scenario))
-    if entry is not None and entry[0]() is scenario:
-        return entry[1]
-    return f"scenario {scenario.scenario.name!r}"
+    return _SOURCES.source(scenario, f"scenario {scenario.scenario.name!r}")
 
 
 def scenario_to_dict(scenario: Scenario) -> dict[str, Any]:
