@@ -20,8 +20,9 @@ from __future__ import annotations
 import math
 from typing import Annotated, Any, Generic, Literal, TypeVar
 
-from pydantic import BaseModel, ConfigDict, Field, model_validator
+from pydantic import Field, model_validator
 
+from fewbeam.io._toml import ConfigTable
 from fewbeam.scenario._config import AvoiderSection
 
 __all__ = [
@@ -39,23 +40,7 @@ __all__ = [
 ]
 
 
-def _tuplify(value: Any) -> Any:
-    if isinstance(value, list | tuple):
-        return tuple(_tuplify(v) for v in value)
-    return value
-
-
-class _Table(BaseModel):
-    """Base of every table: frozen, strict, unknown keys rejected, TOML arrays as tuples."""
-
-    model_config = ConfigDict(extra="forbid", frozen=True, strict=True)
-
-    @model_validator(mode="before")
-    @classmethod
-    def _arrays_as_tuples(cls, data: Any) -> Any:
-        if isinstance(data, dict):
-            return {k: _tuplify(v) for k, v in data.items()}
-        return data
+_Table = ConfigTable
 
 
 #: Beam layouts: ``single`` (one 10° beam), ``h3`` / ``h5`` (horizontal fans of the

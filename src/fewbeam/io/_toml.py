@@ -48,6 +48,7 @@ from fewbeam.errors import ConfigError
 
 __all__ = [
     "ConfigProblem",
+    "ConfigTable",
     "SourceRegistry",
     "apply_overrides",
     "format_key",
@@ -608,3 +609,23 @@ class SourceRegistry(Generic[M]):
         if entry is not None and entry[0]() is model:
             return entry[1]
         return default
+
+
+def _tuplify(value: Any) -> Any:
+    if isinstance(value, list | tuple):
+        return tuple(_tuplify(v) for v in value)
+    return value
+
+
+class ConfigTable(pydantic.BaseModel):
+    """Base of every configuration table: frozen, strict, unknown keys rejected, TOML arrays
+    as tuples (so validated configurations are hashable values)."""
+
+    model_config = pydantic.ConfigDict(extra="forbid", frozen=True, strict=True)
+
+    @pydantic.model_validator(mode="before")
+    @classmethod
+    def _arrays_as_tuples(cls, data: Any) -> Any:
+        if isinstance(data, dict):
+            return {k: _tuplify(v) for k, v in data.items()}
+        return data

@@ -14,9 +14,11 @@ from __future__ import annotations
 
 import itertools
 import math
-from typing import Annotated, Any, Literal
+from typing import Annotated, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
+from pydantic import Field, field_validator, model_validator
+
+from fewbeam.io._toml import ConfigTable
 
 __all__ = [
     "AcousticsConfig",
@@ -52,23 +54,7 @@ __all__ = [
 ]
 
 
-def _tuplify(value: Any) -> Any:
-    if isinstance(value, list | tuple):
-        return tuple(_tuplify(v) for v in value)
-    return value
-
-
-class _Table(BaseModel):
-    """Base of every table: frozen, strict, unknown keys rejected, TOML arrays as tuples."""
-
-    model_config = ConfigDict(extra="forbid", frozen=True, strict=True)
-
-    @model_validator(mode="before")
-    @classmethod
-    def _arrays_as_tuples(cls, data: Any) -> Any:
-        if isinstance(data, dict):
-            return {k: _tuplify(v) for k, v in data.items()}
-        return data
+_Table = ConfigTable
 
 
 Finite = Annotated[float, Field(allow_inf_nan=False)]
