@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import difflib
 import hashlib
-import importlib.resources
 import json
 import os
 from collections.abc import Mapping
@@ -16,9 +15,12 @@ from fewbeam.errors import ConfigError
 from fewbeam.io._toml import (
     ConfigProblem,
     SourceRegistry,
+    is_config_name,
     load_toml,
     loads_toml,
     raise_problems,
+    shipped_config_dir,
+    shipped_config_names,
     validate_config,
 )
 
@@ -40,7 +42,7 @@ _SOURCES: SourceRegistry[Campaign] = SourceRegistry()
 
 
 def _shipped_dir() -> Any:
-    return importlib.resources.files("fewbeam") / "data" / "campaigns"
+    return shipped_config_dir("campaigns")
 
 
 def shipped_campaign_names() -> list[str]:
@@ -49,11 +51,7 @@ def shipped_campaign_names() -> list[str]:
     >>> "beams" in shipped_campaign_names()
     True
     """
-    return sorted(
-        p.name.removesuffix(".toml")
-        for p in _shipped_dir().iterdir()
-        if p.name.endswith(".toml") and p.is_file()
-    )
+    return shipped_config_names("campaigns")
 
 
 def list_campaigns() -> list[tuple[str, str]]:
@@ -66,14 +64,7 @@ def list_campaigns() -> list[tuple[str, str]]:
     return out
 
 
-def _is_name(path_or_name: str | os.PathLike[str]) -> bool:
-    text = os.fspath(path_or_name)
-    return (
-        isinstance(path_or_name, str)
-        and "/" not in text
-        and os.sep not in text
-        and (not text.endswith(".toml"))
-    )
+_is_name = is_config_name
 
 
 def load_campaign(

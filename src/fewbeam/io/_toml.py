@@ -53,11 +53,14 @@ __all__ = [
     "apply_overrides",
     "format_key",
     "format_value",
+    "is_config_name",
     "load_toml",
     "loads_toml",
     "parse_override",
     "parse_overrides",
     "raise_problems",
+    "shipped_config_dir",
+    "shipped_config_names",
     "split_key",
     "validate_config",
 ]
@@ -629,3 +632,30 @@ class ConfigTable(pydantic.BaseModel):
         if isinstance(data, dict):
             return {k: _tuplify(v) for k, v in data.items()}
         return data
+
+
+def shipped_config_dir(kind: str) -> Any:
+    """The package folder of shipped configuration files of one kind (``"scenarios"``, ...)."""
+    import importlib.resources
+
+    return importlib.resources.files("fewbeam") / "data" / kind
+
+
+def shipped_config_names(kind: str) -> list[str]:
+    """Names (file stems) of the shipped configuration files of one kind, sorted."""
+    return sorted(
+        p.name.removesuffix(".toml")
+        for p in shipped_config_dir(kind).iterdir()
+        if p.name.endswith(".toml") and p.is_file()
+    )
+
+
+def is_config_name(path_or_name: str | os.PathLike[str]) -> bool:
+    """Whether the argument names a shipped file (no path separator, no ``.toml``)."""
+    text = os.fspath(path_or_name)
+    return (
+        isinstance(path_or_name, str)
+        and "/" not in text
+        and os.sep not in text
+        and not text.endswith(".toml")
+    )

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import difflib
-import importlib.resources
 import os
 from collections.abc import Mapping
 from pathlib import Path
@@ -14,9 +13,12 @@ from fewbeam.io._toml import (
     ConfigProblem,
     SourceRegistry,
     format_key,
+    is_config_name,
     load_toml,
     loads_toml,
     raise_problems,
+    shipped_config_dir,
+    shipped_config_names,
     validate_config,
 )
 from fewbeam.scenario._config import (
@@ -41,7 +43,7 @@ _SOURCES: SourceRegistry[Scenario] = SourceRegistry()
 
 
 def _shipped_dir() -> Any:
-    return importlib.resources.files("fewbeam") / "data" / "scenarios"
+    return shipped_config_dir("scenarios")
 
 
 def shipped_scenario_names() -> list[str]:
@@ -50,11 +52,7 @@ def shipped_scenario_names() -> list[str]:
     >>> "claytor" in shipped_scenario_names()
     True
     """
-    return sorted(
-        p.name.removesuffix(".toml")
-        for p in _shipped_dir().iterdir()
-        if p.name.endswith(".toml") and p.is_file()
-    )
+    return shipped_config_names("scenarios")
 
 
 def list_scenarios() -> list[tuple[str, str]]:
@@ -73,14 +71,7 @@ def list_scenarios() -> list[tuple[str, str]]:
     return out
 
 
-def _is_name(path_or_name: str | os.PathLike[str]) -> bool:
-    text = os.fspath(path_or_name)
-    return (
-        isinstance(path_or_name, str)
-        and "/" not in text
-        and os.sep not in text
-        and not text.endswith(".toml")
-    )
+_is_name = is_config_name
 
 
 def load_scenario(
