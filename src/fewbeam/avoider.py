@@ -25,8 +25,9 @@ from fewbeam._health import Health, HealthFlag
 from fewbeam.decision import DecisionConfig, DecisionMaker, DecisionResult
 from fewbeam.errors import ConfigError, FewbeamError
 from fewbeam.map import PolarMap
-from fewbeam.measurement import BackgroundEstimator, MeasurementModel, log_likelihood_ratio
+from fewbeam.measurement import BackgroundEstimator, MeasurementModel
 from fewbeam.measurement._adaptive import AdaptiveSensitivity
+from fewbeam.measurement._likelihood import llr_values
 from fewbeam.motion import (
     MotionConfig,
     MotionDistribution,
@@ -41,6 +42,7 @@ __all__ = ["Avoider", "AvoiderConfig", "Decision", "Health", "HealthFlag", "Wayp
 FloatArray = npt.NDArray[np.float64]
 #: Samples with a log-likelihood ratio above this (nats) are not learnt as background.
 _EXCLUDE_LLR = 5.0
+_NO_SATURATION = np.zeros((0, 0), dtype=np.bool_)
 Representation = Literal["2x2d", "3d"]
 BackgroundSource = Literal["estimated", "model"]
 
@@ -682,7 +684,9 @@ class _Step:
             av._map.reset()
             return
         for grid, prop in zip(av._map.grids, av._propagators, strict=True):
-            grid.set_probability(prop.propagate(grid.probability(), dist, tau, cfg.prior))
+            # The map's own state and distribution: valid by construction, not re-checked.
+            p = prop.propagate(grid.probability(copy=False), dist, tau, cfg.prior, check=False)
+            grid.set_probability(p, check=False)
         interval = av.geometry.ping_interval_s
         if tau > cfg.gap_pings * interval:
             factor = math.exp(-(tau - interval) / cfg.aging_time_constant_s)
@@ -712,7 +716,7 @@ class _Step:
             self.flag(HealthFlag.BACKGROUND_INVALID, "no background supplied: the estimate is used")
         if not av._background.ready:
             return None
-        return av._background.background_db
+        return av._background.background_db_view()
 
     def _update(self, levels: FloatArray, t: float) -> None:
         av, cfg = self.av, self.cfg
@@ -725,18 +729,26 @@ class _Step:
             )
             exclude = None
         else:
+            model = cfg.measurement
             adaptive = cfg.adaptive_sensitivity and av._adaptive.ready
-            sens = av._adaptive.sensitivity_db if adaptive else None
-            result = log_likelihood_ratio(levels, bg, cfg.measurement, sens)
+            sens = av._adaptive.sensitivity_db[:, np.newaxis] if adaptive else model.sensitivity_db
+            # The screened levels are NaN or within the model's bounds: valid wherever
+            # the background is known too (the checks of log_likelihood_ratio hold).
+            valid = ~np.isnan(levels)
+            valid &= ~np.isnan(bg)
+            sat = model.saturation_db
+            saturated = _NO_SATURATION if sat is None else valid & (levels >= sat)
+            llr = llr_values(levels, bg, model, sens, valid, saturated)
             if cfg.adaptive_sensitivity:
                 av._adaptive.update(levels, bg, t)
-            av._map.add_beam_log_likelihood_ratio(result.llr, result.valid)
+            # Zero where not valid: adding it changes nothing, so no mask is needed.
+            av._map.add_beam_log_likelihood_ratio(llr, check=False)
             # Do not learn as background what the ping itself says is an obstacle. Only
             # strong evidence is left out (an H0 sample passes 5 nats with probability
             # about 2.5e-4 at 7 dB), so the estimate is not biased low.
-            exclude = result.llr > _EXCLUDE_LLR
+            exclude = llr > _EXCLUDE_LLR
         learn = levels if self.background_levels is None else self.background_levels
-        av._background.update(learn, t, exclude=exclude)
+        av._background.update(learn, t, exclude=exclude, check=False)
 
     def _decide(self, t: float) -> Decision:
         av, cfg = self.av, self.cfg
@@ -744,9 +756,10 @@ class _Step:
         if av._last_good_ping_t is None or t - av._last_good_ping_t + idle_s > cfg.blind_after_s:
             self.flag(HealthFlag.BLIND, "no usable ping recently: deciding on the aged map")
         result: DecisionResult = av._decider.choose(
-            tuple(grid.probability() for grid in av._map.grids),
+            tuple(grid.probability(copy=False) for grid in av._map.grids),
             self.speed,
             self._relative_waypoint(),
+            check=False,
         )
         decision = Decision(
             t_s=t,

@@ -80,8 +80,23 @@ class DecisionResult:
 
 @dataclass(frozen=True, eq=False)
 class _Operator:
+    """A speed's swept-cell operator with what the per-ping scoring needs of its paths."""
+
     matrix: sp.csr_matrix
     trajectories: TrajectorySet
+    #: Final forward vectors ``(cos φ cos θ, cos φ sin θ, sin φ)`` of every trajectory,
+    #: action-major, ``(n_actions · n_trajectories, 3)``: the waypoint cost's basis.
+    final_forward: npt.NDArray[np.float64]
+    #: Per action, the mean over its trajectories of the final forward vector's starboard
+    #: and up components, ``(n_actions, 2)``: the tie-break's basis.
+    mean_side_up: npt.NDArray[np.float64]
+
+    @classmethod
+    def build(cls, matrix: sp.csr_matrix, ts: TrajectorySet) -> _Operator:
+        th, ph = ts.final_yaw_rad, ts.final_pitch_rad
+        forward = np.stack((np.cos(ph) * np.cos(th), np.cos(ph) * np.sin(th), np.sin(ph)), -1)
+        side_up = np.stack(((np.cos(ph) * np.sin(th)).mean(axis=1), np.sin(ph).mean(axis=1)), -1)
+        return cls(matrix, ts, forward.reshape(-1, 3), side_up)
 
 
 class DecisionMaker:
@@ -171,6 +186,7 @@ class DecisionMaker:
         # Near-cell weight w_i = (I_x - i c_d) / I_x, i 0-based, broadcast over (az, el, r).
         w = (n_r - np.arange(n_r) * cfg.c_d) / n_r
         self._weights = tuple(np.ascontiguousarray(np.broadcast_to(w, g.shape)).ravel() for g in gs)
+        self._n_cells = sum(g.n_cells for g in gs)
         self._excluded = self._shared_centre_cells() if len(gs) == 2 else None
         self._cache: OrderedDict[int, _Operator] = OrderedDict()
         self._held: str | None = None
@@ -241,7 +257,7 @@ class DecisionMaker:
             )
             matrix = sp.hstack((a_h, a_v + a_v0), format="csr")
         matrix.sort_indices()
-        op = _Operator(matrix, ts)
+        op = _Operator.build(matrix, ts)
         self._cache[key] = op
         while len(self._cache) > cfg.cache_size:
             self._cache.popitem(last=False)
@@ -274,28 +290,36 @@ class DecisionMaker:
             )
         return s
 
-    def _log_free(self, probabilities: Sequence[npt.ArrayLike]) -> npt.NDArray[np.float64]:
+    def _log_free(
+        self, probabilities: Sequence[npt.ArrayLike], check: bool = True
+    ) -> npt.NDArray[np.float64]:
+        """``log1p(-w p)`` of every cell of the grids, concatenated (a new array)."""
         if len(probabilities) != len(self._grids):
             raise InputError(
                 f"probabilities must hold {len(self._grids)} array(s), one per grid "
                 f"({', '.join(g.kind for g in self._grids)}), got {len(probabilities)}"
             )
-        parts = []
+        out = np.empty(self._n_cells)
+        start = 0
         for g, w, p_in in zip(self._grids, self._weights, probabilities, strict=True):
             p = np.asarray(p_in, dtype=np.float64)
-            if p.shape != g.shape and p.shape != (g.n_cells,):
-                raise InputError(
-                    f"probabilities of the {g.kind} grid must have shape {g.shape}, got {p.shape}"
-                )
-            lo, hi = p.min(), p.max()
-            if not (lo >= 0.0 and hi <= 1.0):
-                raise InputError(
-                    f"probabilities of the {g.kind} grid must lie in [0, 1], got range "
-                    f"[{lo!r}, {hi!r}]"
-                )
-            wp = np.minimum(w * p.ravel(), _WP_MAX)
-            parts.append(np.log1p(-wp))
-        return parts[0] if len(parts) == 1 else np.concatenate(parts)
+            if check:
+                if p.shape != g.shape and p.shape != (g.n_cells,):
+                    raise InputError(
+                        f"probabilities of the {g.kind} grid must have shape {g.shape}, "
+                        f"got {p.shape}"
+                    )
+                lo, hi = p.min(), p.max()
+                if not (lo >= 0.0 and hi <= 1.0):
+                    raise InputError(
+                        f"probabilities of the {g.kind} grid must lie in [0, 1], got range "
+                        f"[{lo!r}, {hi!r}]"
+                    )
+            np.multiply(w, p.reshape(-1), out=out[start : start + g.n_cells])
+            start += g.n_cells
+        np.minimum(out, _WP_MAX, out=out)
+        np.negative(out, out=out)
+        return np.log1p(out, out=out)
 
     def collision_probabilities(
         self, probabilities: Sequence[npt.ArrayLike], speed_mps: float
@@ -306,11 +330,9 @@ class DecisionMaker:
         p_traj: npt.NDArray[np.float64] = np.clip(-np.expm1(log_free), 0.0, 1.0)
         return p_traj.reshape(self._n_act, -1)
 
-    def _waypoint_cost(
-        self, ts: TrajectorySet, waypoint: tuple[float, float] | None
-    ) -> npt.NDArray[np.float64]:
+    def _waypoint_cost(self, op: _Operator, waypoint: tuple[float, float] | None) -> list[float]:
         if waypoint is None:
-            return np.zeros(self._n_act)
+            return [0.0] * self._n_act
         try:
             yaw_w, pitch_w = (float(waypoint[0]), float(waypoint[1]))
             ok = len(waypoint) == 2 and math.isfinite(yaw_w) and math.isfinite(pitch_w)
@@ -321,18 +343,23 @@ class DecisionMaker:
                 f"waypoint must be None or (yaw_rad, pitch_rad), two finite numbers, "
                 f"got {waypoint!r}"
             )
-        th, ph = ts.final_yaw_rad, ts.final_pitch_rad
-        cos_angle = math.cos(pitch_w) * np.cos(ph) * (
-            math.cos(yaw_w) * np.cos(th) + math.sin(yaw_w) * np.sin(th)
-        ) + math.sin(pitch_w) * np.sin(ph)
-        angle = np.arccos(np.clip(cos_angle, -1.0, 1.0))
-        return np.asarray(self._config.waypoint_cost_c * angle.mean(axis=1))
+        # cos(angle) = cos φw cos φx cos(θw - θx) + sin φw sin φx, as a dot product of the
+        # two forward vectors.
+        cp = math.cos(pitch_w)
+        toward = np.array([cp * math.cos(yaw_w), cp * math.sin(yaw_w), math.sin(pitch_w)])
+        cos_angle = op.final_forward @ toward
+        np.clip(cos_angle, -1.0, 1.0, out=cos_angle)
+        angle = np.arccos(cos_angle, out=cos_angle).reshape(self._n_act, -1)
+        c = self._config.waypoint_cost_c
+        return [c * a for a in (np.add.reduce(angle, axis=1) / angle.shape[1]).tolist()]
 
     def choose(
         self,
         probabilities: Sequence[npt.ArrayLike],
         speed_mps: float,
         waypoint: tuple[float, float] | None = None,
+        *,
+        check: bool = True,
     ) -> DecisionResult:
         """Score every action on the map and apply the takeover rule.
 
@@ -348,6 +375,9 @@ class DecisionMaker:
             Direction to the waypoint relative to the current forward axis,
             ``(yaw_rad, pitch_rad)`` (yaw + to starboard, pitch + up), or None (no waypoint
             cost).
+        check
+            ``False`` skips the shape and range checks of ``probabilities`` (for the
+            avoider, whose map is valid by construction).
 
         Returns
         -------
@@ -361,64 +391,64 @@ class DecisionMaker:
         """
         cfg = self._config
         op = self._operator(self._key(self._check_speed(speed_mps)))
-        log_free = op.matrix @ self._log_free(probabilities)
-        p_traj = -np.expm1(log_free)
-        p_act = np.clip(p_traj.reshape(self._n_act, -1).mean(axis=1), 0.0, 1.0)
-        c0 = self._waypoint_cost(op.trajectories, waypoint)
+        log_free = op.matrix @ self._log_free(probabilities, check)
+        p_traj = np.expm1(log_free, out=log_free).reshape(self._n_act, -1)
+        # P_k = mean of 1 - Π(1 - w p) = -mean(expm1(log_free)), clipped to [0, 1].
+        sums = (np.add.reduce(p_traj, axis=1) / -p_traj.shape[1]).tolist()
+        p_act = [min(max(v, 0.0), 1.0) for v in sums]
+        c0 = self._waypoint_cost(op, waypoint)
         i0 = self._i_straight
         # False-alarm offset (paper, Decision Rule): C0^k - C0^0 for k != 0, C0^0 for k = 0.
-        loss_h0 = c0 - c0[i0] + cfg.manoeuvre_cost_cm
+        loss_h0 = [c - c0[i0] + cfg.manoeuvre_cost_cm for c in c0]
         loss_h0[i0] = c0[i0]
-        risk = loss_h0 + cfg.collision_cost_c1 * p_act
-        best = self._actions[self._best(risk, op.trajectories, probabilities)]
-        p_by = dict(zip(self._actions, p_act.tolist(), strict=True))
+        risk = [loss + cfg.collision_cost_c1 * p for loss, p in zip(loss_h0, p_act, strict=True)]
+        best = self._actions[self._best(risk, op, probabilities)]
+        p_by = dict(zip(self._actions, p_act, strict=True))
         takeover, action = self._takeover(p_by, best)
         return DecisionResult(
             action=action,
             takeover=takeover,
             best_action=best,
             collision_probability=MappingProxyType(p_by),
-            expected_loss=MappingProxyType(dict(zip(self._actions, risk.tolist(), strict=True))),
-            waypoint_cost=MappingProxyType(dict(zip(self._actions, c0.tolist(), strict=True))),
+            expected_loss=MappingProxyType(dict(zip(self._actions, risk, strict=True))),
+            waypoint_cost=MappingProxyType(dict(zip(self._actions, c0, strict=True))),
         )
 
     def _best(
-        self,
-        risk: npt.NDArray[np.float64],
-        trajectories: TrajectorySet,
-        probabilities: Sequence[npt.ArrayLike],
+        self, risk: list[float], op: _Operator, probabilities: Sequence[npt.ArrayLike]
     ) -> int:
         """Index of the action of least expected loss, ties broken away from the evidence."""
-        i_best = int(np.argmin(risk))
+        i_best = min(range(len(risk)), key=risk.__getitem__)  # the first least, as argmin
         tol = self._config.tie_tolerance * self._config.collision_cost_c1
-        tied = np.flatnonzero(risk <= risk[i_best] + tol)
+        limit = risk[i_best] + tol
+        tied = [i for i, r in enumerate(risk) if r <= limit]
         if tol <= 0.0 or len(tied) < 2:
             return i_best
-        evidence = np.zeros(3)
-        for grid, p, w in zip(self._grids, probabilities, self._weights, strict=True):
-            weighted = np.asarray(w).reshape(-1) * np.asarray(p, dtype=np.float64).reshape(-1)
-            evidence += self._directions(grid).T @ weighted
-        if not np.any(evidence[1:]):
+        # Evidence e = Σ_c w_i p_c u_c (starboard and up components).
+        side, up = 0.0, 0.0
+        for grid, p in zip(self._grids, probabilities, strict=True):
+            e = np.asarray(p, dtype=np.float64).reshape(-1) @ self._weighted_directions(grid)
+            side += float(e[0])
+            up += float(e[1])
+        if side == 0.0 and up == 0.0:
             return i_best
-        yaw, pitch = trajectories.final_yaw_rad[tied], trajectories.final_pitch_rad[tied]
-        # Final forward vectors (body frame, y starboard, z up here) against the evidence.
-        toward = (np.cos(pitch) * np.sin(yaw) * evidence[1] + np.sin(pitch) * evidence[2]).mean(
-            axis=1
-        )
-        return int(tied[int(np.argmin(toward))])
+        # Mean final forward vectors (body frame, y starboard, z up here) against it.
+        toward = op.mean_side_up[tied] @ np.array([side, up])
+        return tied[int(np.argmin(toward))]
 
-    def _directions(self, grid: PolarGrid) -> npt.NDArray[np.float64]:
-        """Unit vectors (forward, starboard, up) of every cell's centre, ``(n_cells, 3)``."""
+    def _weighted_directions(self, grid: PolarGrid) -> npt.NDArray[np.float64]:
+        """Near-cell weight times the starboard and up components of every cell's centre
+        direction, ``(n_cells, 2)`` (cached per grid)."""
         cached = self._direction_cache.get(id(grid))
         if cached is None:
             a = grid.azimuth_centres_rad[:, None, None]
             e = grid.elevation_centres_rad[None, :, None]
             ones = np.ones(grid.shape)
+            w = self._weights[self._grids.index(grid)]
             cached = np.stack(
                 [
-                    (np.cos(e) * np.cos(a) * ones).reshape(-1),
-                    (np.cos(e) * np.sin(a) * ones).reshape(-1),
-                    (np.sin(e) * ones).reshape(-1),
+                    w * (np.cos(e) * np.sin(a) * ones).reshape(-1),
+                    w * (np.sin(e) * ones).reshape(-1),
                 ],
                 axis=1,
             )

@@ -112,6 +112,11 @@ class OccupancyGrid:
         self._obs_j = j
         self._obs_k = k
         self._obs_rows = grid.sector_beam[j, k]
+        # When every sector is observed (the 2 x 2-D grids), in row-major order: the
+        # observed cells as a (n_sectors, n_r) view of the state.
+        n_sectors = grid.shape[0] * grid.shape[1]
+        in_order = j.size == n_sectors and np.array_equal(j * grid.shape[1] + k, np.arange(j.size))
+        self._obs_sectors = self._log_odds.reshape(n_sectors, grid.n_r) if in_order else None
 
     # ------------------------------------------------------------ properties
     @property
@@ -152,15 +157,26 @@ class OccupancyGrid:
         return view
 
     # ---------------------------------------------------------------- access
-    def probability(self) -> npt.NDArray[np.float64]:
-        """Occupancy probability of every cell (a new array), shape ``(n_az, n_el, n_r)``."""
+    def probability(self, *, copy: bool = True) -> npt.NDArray[np.float64]:
+        """Occupancy probability of every cell, shape ``(n_az, n_el, n_r)``.
+
+        A new array; with ``copy=False`` a read-only view of the cached values instead
+        (valid until the state next changes; no copy, for readers that only look).
+        """
         if self._probability is None:
             self._probability = expit(self._log_odds)
+            self._probability.flags.writeable = False
+        if not copy:
+            return self._probability
         out: npt.NDArray[np.float64] = self._probability.copy()
         return out
 
-    def set_probability(self, probability: npt.ArrayLike) -> None:
+    def set_probability(self, probability: npt.ArrayLike, *, check: bool = True) -> None:
         """Replace the state by ``probability`` (shape ``grid.shape``), clamped to the bounds.
+
+        ``check=False`` skips the shape and range checks, for probabilities that fewbeam's
+        own propagator computed from this grid (finite and of the right shape by
+        construction); they are clamped all the same.
 
         Raises
         ------
@@ -168,16 +184,18 @@ class OccupancyGrid:
             Wrong shape, non-finite values or values outside ``[0, 1]``.
         """
         p = np.asarray(probability, dtype=np.float64)
-        if p.shape != self._grid.shape:
-            raise InputError(
-                f"probability must have the grid's shape {self._grid.shape}, got {p.shape}"
-            )
-        lo, hi = (float(p.min()), float(p.max())) if p.size else (0.0, 0.0)
-        if not (lo >= 0.0 and hi <= 1.0):  # False for NaN; ±inf are out of range
-            raise InputError("probability must be finite and within [0, 1]")
+        if check:
+            if p.shape != self._grid.shape:
+                raise InputError(
+                    f"probability must have the grid's shape {self._grid.shape}, got {p.shape}"
+                )
+            lo, hi = (float(p.min()), float(p.max())) if p.size else (0.0, 0.0)
+            if not (lo >= 0.0 and hi <= 1.0):  # False for NaN; ±inf are out of range
+                raise InputError("probability must be finite and within [0, 1]")
         self._probability = None
-        self._log_odds[...] = logit(np.clip(p, self._p_min, self._p_max))
-        np.clip(self._log_odds, self._l_min, self._l_max, out=self._log_odds)
+        lo_odds = self._log_odds
+        logit(np.clip(p, self._p_min, self._p_max).reshape(lo_odds.shape), out=lo_odds)
+        np.clip(lo_odds, self._l_min, self._l_max, out=lo_odds)
 
     def set_log_odds(self, log_odds: npt.ArrayLike) -> None:
         """Replace the state by ``log_odds`` (shape ``grid.shape``), clamped to the bounds.
@@ -201,6 +219,8 @@ class OccupancyGrid:
         self,
         llr: npt.ArrayLike,
         valid: npt.ArrayLike | None = None,
+        *,
+        check: bool = True,
     ) -> None:
         """Bayes update: add each observed sector's beam row of ``llr`` to that sector's cells.
 
@@ -214,6 +234,10 @@ class OccupancyGrid:
             shape ``(n_beams, n_bins)`` in ping row order (nats). NaN skips the cell.
         valid
             Boolean mask of the same shape; ``False`` skips the cell. ``None``: all valid.
+        check
+            ``False``: ``llr`` is a float array of the right shape, finite everywhere
+            (zero where nothing is to be added), and ``valid`` is ``None``; nothing is
+            checked or masked (the avoider's path, every ping).
 
         Raises
         ------
@@ -222,6 +246,20 @@ class OccupancyGrid:
             every beam the grid refers to must have a row), ``valid`` not boolean, or
             ``llr`` containing infinities.
         """
+        if not check:
+            self._probability = None
+            if self._obs_sectors is not None:  # every sector observed: a view of the state
+                cells = self._obs_sectors
+                cells += np.asarray(llr)[self._obs_rows]
+                np.clip(cells, self._l_min, self._l_max, out=cells)
+            else:
+                cells = (
+                    self._log_odds[self._obs_j, self._obs_k, :] + np.asarray(llr)[self._obs_rows]
+                )
+                self._log_odds[self._obs_j, self._obs_k, :] = np.clip(
+                    cells, self._l_min, self._l_max
+                )
+            return
         a = np.asarray(llr, dtype=np.float64)
         need_rows = int(self._grid.sector_beam.max()) + 1
         if a.ndim != 2 or a.shape[1] != self._grid.n_r or a.shape[0] < need_rows:
@@ -367,7 +405,7 @@ class PolarMap:
         return self._grids[1]
 
     def add_beam_log_likelihood_ratio(
-        self, llr: npt.ArrayLike, valid: npt.ArrayLike | None = None
+        self, llr: npt.ArrayLike, valid: npt.ArrayLike | None = None, *, check: bool = True
     ) -> None:
         """Apply :meth:`OccupancyGrid.add_beam_log_likelihood_ratio` to every grid.
 
@@ -376,6 +414,10 @@ class PolarMap:
         InputError
             ``llr`` not shaped ``(n_beams, n_bins)`` of the geometry, or as for the grid.
         """
+        if not check:
+            for g in self._grids:
+                g.add_beam_log_likelihood_ratio(llr, check=False)
+            return
         a = np.asarray(llr, dtype=np.float64)
         expected = (self._geometry.n_beams, self._geometry.n_bins)
         if a.shape != expected:

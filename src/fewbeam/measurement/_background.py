@@ -206,7 +206,16 @@ class BackgroundEstimator:
         full = np.minimum(i + h, self.n_bins - 1) - np.maximum(i - h, 0) + 1
         # Tables for the common case of a ping whose samples are all usable.
         self._n_used_full = np.ascontiguousarray(np.broadcast_to(full, (self.n_beams, self.n_bins)))
-        self._partial_full = np.nonzero(self._n_used_full != w)
+        beam, bin_ = np.nonzero(self._n_used_full != w)
+        # For a ping with every sample usable: flat indices of the partial windows in the
+        # padded array, of their cells in a (n_beams, n_bins) array, and of each sorted
+        # window's lower median.
+        width = self.n_bins + 2 * self.smoothing_half_width_bins
+        self._partial_full_take = (
+            beam[:, np.newaxis] * width + bin_[:, np.newaxis] + np.arange(w),
+            beam * self.n_bins + bin_,
+            (np.arange(beam.size), self._rank[self._n_used_full[beam, bin_]]),
+        )
         self._inv_median_mean_full = self._inv_median_mean[self._n_used_full]
         self._inv_kappa_full = self._inv_kappa[self._n_used_full]
         self._pad = np.full(
@@ -218,7 +227,9 @@ class BackgroundEstimator:
     def reset(self) -> None:
         """Forget everything (``ready`` becomes false, ``background_db`` all NaN)."""
         self._mean = np.full((self.n_beams, self.n_bins), np.nan)
+        self._background_db: FloatArray | None = None
         self._counts = np.zeros((self.n_beams, self.n_bins), dtype=np.int64)
+        self._min_count = 0
         self._n_pings = 0
         self._t_start = math.nan
         self._t_last = math.nan
@@ -235,8 +246,18 @@ class BackgroundEstimator:
         NaN where a cell has had no usable sample since the last reset. Before ``ready``
         the values are the average of the few pings seen so far (noisier, not biased).
         """
-        out: FloatArray = 10.0 * np.log10(self._mean)
+        if self._background_db is None:
+            self._background_db = 10.0 * np.log10(self._mean)
+            self._background_db.flags.writeable = False
+        out: FloatArray = self._background_db.copy()
         return out
+
+    def background_db_view(self) -> FloatArray:
+        """:attr:`background_db` as a read-only view of the cached values (no copy; valid
+        until the next :meth:`update` or :meth:`reset`)."""
+        self.background_db  # noqa: B018 (fills the cache)
+        assert self._background_db is not None
+        return self._background_db
 
     @property
     def state(self) -> BackgroundState:
@@ -247,7 +268,12 @@ class BackgroundEstimator:
 
     # ----------------------------------------------------------------- update
     def update(
-        self, level_db: npt.ArrayLike, t_s: float, exclude: npt.ArrayLike | None = None
+        self,
+        level_db: npt.ArrayLike,
+        t_s: float,
+        exclude: npt.ArrayLike | None = None,
+        *,
+        check: bool = True,
     ) -> None:
         """Absorb one ping.
 
@@ -262,6 +288,10 @@ class BackgroundEstimator:
             Optional boolean mask ``(n_beams, n_bins)`` of cells not to learn from (cells
             the map believes occupied): they are neither updated nor used in their
             neighbours' medians.
+        check
+            ``False`` skips checking the types and shapes of ``level_db`` and ``exclude``
+            (float64 and boolean arrays of the right shape, as the avoider passes them);
+            the time is checked all the same.
 
         Raises
         ------
@@ -269,7 +299,7 @@ class BackgroundEstimator:
             ``level_db`` or ``exclude`` has the wrong shape or type, ``t_s`` is not
             finite, or ``t_s`` does not exceed the previous ping's time.
         """
-        z = self._check_levels(level_db)
+        z = self._check_levels(level_db) if check else np.asarray(level_db)
         if isinstance(t_s, bool) or not _is_real(t_s) or not math.isfinite(t_s):
             raise InputError(f"t_s must be a finite real number, got {t_s!r}")
         t = float(t_s)
@@ -277,7 +307,7 @@ class BackgroundEstimator:
             raise InputError(f"t_s must increase from ping to ping: got {t} after {self._t_last}")
         usable = (z >= self.min_level_db) & (z <= self.max_level_db)  # False for NaN
         if exclude is not None:
-            usable &= ~self._check_exclude(exclude)
+            usable &= ~(self._check_exclude(exclude) if check else np.asarray(exclude))
         if self._n_pings and t - self._t_last > self.max_gap_s:
             self.reset()
         if self._n_pings:
@@ -285,23 +315,37 @@ class BackgroundEstimator:
         else:
             alpha = 1.0
             self._t_start = t
-        sample, n_used = self._smoothed_intensity(z, usable)
+        all_usable = bool(usable.all())
+        sample, n_used = self._smoothed_intensity(z, usable, all_usable)
         m = self._mean
         inv_kappa = self._inv_kappa_full if n_used is self._n_used_full else self._inv_kappa[n_used]
         with np.errstate(invalid="ignore"):  # NaN in cells that are not updated
-            if self._counts.min() + 1.0 >= 1.0 / alpha:
+            if self._min_count + 1.0 >= 1.0 / alpha:
                 gain: float | FloatArray = alpha
             else:
                 gain = np.maximum(alpha, 1.0 / (self._counts + 1.0))
-            y = np.minimum(sample, self._clip * m) * inv_kappa
-            blended = m + gain * (y - m)
-        old = usable & (self._counts > 0)
-        self._mean = np.where(old, blended, np.where(usable, sample, m))
-        self._counts += usable
+            y = np.minimum(sample, self._clip * m)
+            y *= inv_kappa
+            y -= m
+            y *= gain
+            blended = y
+            blended += m
+        self._background_db = None
+        if all_usable and self._min_count > 0:
+            self._mean = blended  # every cell usable and seen before: all blended
+            self._counts += 1
+            self._min_count += 1
+        else:
+            old = usable & (self._counts > 0)
+            self._mean = np.where(old, blended, np.where(usable, sample, m))
+            self._counts += usable
+            self._min_count = int(self._counts.min())
         self._n_pings += 1
         self._t_last = t
 
-    def _smoothed_intensity(self, z: FloatArray, usable: BoolArray) -> tuple[FloatArray, IntArray]:
+    def _smoothed_intensity(
+        self, z: FloatArray, usable: BoolArray, all_usable: bool | None = None
+    ) -> tuple[FloatArray, IntArray]:
         """Bias-corrected running lower median along range, as intensity; and its count.
 
         Unusable samples become ``+inf`` so that they sort last. Where all ``2h + 1``
@@ -313,13 +357,23 @@ class BackgroundEstimator:
         w = 2 * h + 1
         n = self.n_bins
         pad = self._pad
-        np.copyto(pad[:, h : h + n], np.where(usable, z, np.inf))
+        if all_usable is None:
+            all_usable = bool(usable.all())
+        if all_usable:
+            np.copyto(pad[:, h : h + n], z)
+        else:
+            np.copyto(pad[:, h : h + n], np.where(usable, z, np.inf))
         rows = [pad[:, j : j + n] for j in range(w)]
         med = _median_of_rows(rows)
-        if usable.all():
+        if all_usable:
+            # The ends of each beam, with their windows' places precomputed (flat indices).
             n_used = self._n_used_full
-            beam, bin_ = self._partial_full
             scale = self._inv_median_mean_full
+            src, dest, pick = self._partial_full_take
+            if dest.size:
+                win = np.take(pad, src)
+                win.sort(axis=1)
+                np.put(med, dest, win[pick])
         else:
             ok = np.isfinite(pad)
             n_used = np.zeros((self.n_beams, n), dtype=np.int64)
@@ -327,12 +381,14 @@ class BackgroundEstimator:
                 n_used += ok[:, j : j + n]
             beam, bin_ = np.nonzero(n_used != w)
             scale = self._inv_median_mean[n_used]
-        if beam.size:
-            win = pad[beam[:, np.newaxis], bin_[:, np.newaxis] + np.arange(w)]
-            win.sort(axis=1)
-            med[beam, bin_] = win[np.arange(beam.size), self._rank[n_used[beam, bin_]]]
+            if beam.size:
+                win = pad[beam[:, np.newaxis], bin_[:, np.newaxis] + np.arange(w)]
+                win.sort(axis=1)
+                med[beam, bin_] = win[np.arange(beam.size), self._rank[n_used[beam, bin_]]]
+        med *= math.log(10.0) / 10.0
         with np.errstate(over="ignore", invalid="ignore"):  # +inf where nothing is usable
-            out = np.exp(med * (math.log(10.0) / 10.0)) * scale
+            out = np.exp(med, out=med)
+            out *= scale
         return out, n_used
 
     def _check_levels(self, level_db: npt.ArrayLike) -> FloatArray:

@@ -214,32 +214,56 @@ def log_likelihood_ratio(
     valid = in_bounds & ~no_background
     if model.saturation_db is None:
         saturated = np.zeros(z.shape, dtype=np.bool_)
-        z_eff = z
     else:
         saturated = valid & (z >= model.saturation_db)
-        z_eff = np.minimum(z, model.saturation_db)  # NaN stays NaN
+    llr = llr_values(z, mu0, model, delta, valid, saturated)
+    for a in (llr, valid, missing, saturated, out_of_range, no_background):
+        _readonly(a)
+    return MeasurementResult(llr, valid, missing, saturated, out_of_range, no_background)
+
+
+def llr_values(
+    z: FloatArray,
+    mu0: FloatArray,
+    model: MeasurementModel,
+    delta: float | FloatArray,
+    valid: BoolArray,
+    saturated: BoolArray,
+) -> FloatArray:
+    """The LLR of :func:`log_likelihood_ratio` from arguments already checked (a new array).
+
+    ``z`` and ``mu0`` are float arrays of one shape, ``mu0`` without infinities;
+    ``delta`` is a scalar or broadcasts to them (dB); ``valid`` marks the samples to
+    score (the others get 0) and ``saturated`` the valid samples at or above
+    ``model.saturation_db``. For callers that screen their data themselves, every ping.
+    """
+    z_eff = z if model.saturation_db is None else np.minimum(z, model.saturation_db)
     with np.errstate(invalid="ignore"):  # NaN and inf - inf where the sample is not valid
         d = z_eff - mu0
     np.clip(d, -_MAX_DIFF_DB, _MAX_DIFF_DB, out=d)
 
     if model.family == "exponential":
-        log_r = delta * _LN10_OVER_10
-        gain = -np.expm1(-log_r)  # 1 - 1/r
-        llr = np.exp(d * _LN10_OVER_10) * gain
+        if np.ndim(delta) == 0:
+            log_r: float | FloatArray = float(delta) * _LN10_OVER_10
+            gain: float | FloatArray = -math.expm1(-float(log_r))  # 1 - 1/r
+        else:
+            log_r = np.asarray(delta) * _LN10_OVER_10
+            gain = -np.expm1(-log_r)
+        d *= _LN10_OVER_10
+        llr = np.exp(d, out=d)
+        llr *= gain
         llr -= np.where(saturated, 0.0, log_r) if model.saturation_db is not None else log_r
     else:
         sigma = model.lognormal_sigma_db
         u0 = (d - model.lognormal_mean_offset_db) / sigma
-        dd = np.broadcast_to(delta / sigma, z.shape)
+        dd = np.broadcast_to(np.asarray(delta) / sigma, z.shape)
         llr = dd * (u0 - 0.5 * dd)
         if np.any(saturated):
             us, ds = u0[saturated], dd[saturated]
             llr[saturated] = log_ndtr(ds - us) - log_ndtr(-us)
     np.clip(llr, -model.max_abs_llr, model.max_abs_llr, out=llr)
-    llr = np.where(valid, llr, 0.0)
-    for a in (llr, valid, missing, saturated, out_of_range, no_background):
-        _readonly(a)
-    return MeasurementResult(llr, valid, missing, saturated, out_of_range, no_background)
+    out: FloatArray = np.where(valid, llr, 0.0)
+    return out
 
 
 def posterior_log_odds(

@@ -92,6 +92,13 @@ class _LRU(Generic[K, V]):
 _SHARED_OPERATORS = _LRU(256)
 
 
+def _clip01(a: FArray) -> FArray:
+    """``a`` clipped to ``[0, 1]`` in place (the same values as ``np.clip``)."""
+    np.maximum(a, 0.0, out=a)
+    np.minimum(a, 1.0, out=a)
+    return a
+
+
 def _check_scalar(name: str, value: object, low: float, high: float) -> float:
     if isinstance(value, bool) or not isinstance(value, int | float | np.integer | np.floating):
         raise InputError(f"{name} must be a real number, got {type(value).__name__}")
@@ -280,11 +287,15 @@ class Propagator:
     def _compute_merged_keys(
         self, distribution: MotionDistribution, tau_s: float, step: float, collapse: float
     ) -> dict[Key3, float]:
-        lows, fracs, ws = [], [], []
         # Beyond the map's reach every displacement empties the map alike; clipping there
         # keeps the lattice keys within their 21 bits and every value castable.
         reach = float(self._grid.range_edges_m[-1]) + 2.0 * step
-        for marginal in (distribution.surge, distribution.sway, distribution.heave):
+        marginals = (distribution.surge, distribution.sway, distribution.heave)
+        scalar = self._collapsed_positions(marginals, tau_s, step, collapse, reach)
+        if scalar is not None:
+            return self._merged_corners(*scalar)
+        lows, fracs, ws = [], [], []
+        for marginal in marginals:
             nodes = np.clip(marginal.nodes * tau_s, -reach, reach)
             if float(nodes.max() - nodes.min()) < collapse:
                 nodes, w = np.array([float(marginal.weights @ nodes)]), np.ones(1)
@@ -295,8 +306,6 @@ class Propagator:
             lows.append(lo)
             fracs.append(pos - lo)
             ws.append(w)
-        if lows[0].size == lows[1].size == lows[2].size == 1:
-            return self._merged_corners(lows, fracs)
         (lu, lv, lw), (fu, fv, fw), (wu, wv, ww) = lows, fracs, ws
         weights_in = wu[:, None, None] * wv[None, :, None] * ww[None, None, :]
         # Linear interpolation between lattice operators: each sample's weight goes to the
@@ -331,15 +340,44 @@ class Propagator:
         }
 
     @staticmethod
-    def _merged_corners(lows: list[FArray], fracs: list[FArray]) -> dict[Key3, float]:
+    def _collapsed_positions(
+        marginals: tuple[Marginal, Marginal, Marginal],
+        tau_s: float,
+        step: float,
+        collapse: float,
+        reach: float,
+    ) -> tuple[tuple[int, int, int], tuple[float, float, float]] | None:
+        """Lattice cell and fractions of the displacement when every component collapses.
+
+        The usual case (a navigated vehicle: surge known to a few cm/s, sway and heave
+        small) in scalar arithmetic, the same operations as the vectorised path of
+        :meth:`_compute_merged_keys` element by element; ``None`` when a component's
+        spread is at least ``collapse`` (the vectorised path then takes over).
+        """
+        lows: list[int] = []
+        fracs: list[float] = []
+        for marginal in marginals:
+            nodes = [min(max(x * tau_s, -reach), reach) for x in marginal.nodes.tolist()]
+            if max(nodes) - min(nodes) >= collapse:
+                return None
+            mean = float(marginal.weights @ np.asarray(nodes)) if len(nodes) > 1 else nodes[0]
+            pos = mean / step
+            lo = math.floor(pos)
+            lows.append(lo)
+            fracs.append(pos - lo)
+        return (lows[0], lows[1], lows[2]), (fracs[0], fracs[1], fracs[2])
+
+    @staticmethod
+    def _merged_corners(
+        low: tuple[int, int, int], frac: tuple[float, float, float]
+    ) -> dict[Key3, float]:
         """:meth:`_merged_keys` for a single displacement sample, in scalar arithmetic.
 
-        The same operations in the same order as the vectorised path (the weight of a
-        corner is ``1 * ((f_u f_v) f_w)``, corners sorted by lattice key, normalised by
-        a numpy sum), so the result is identical, at a fraction of the overhead.
+        The weight of a corner is ``(g_u g_v) g_w`` as in the vectorised path, corners
+        sorted by lattice key and normalised by their sum (summed in that order).
         """
-        lu, lv, lw = (int(a[0]) for a in lows)
-        fu, fv, fw = (float(f[0]) for f in fracs)
+        lu, lv, lw = low
+        fu, fv, fw = frac
         corners = []
         for a, ga in ((0, 1.0 - fu), (1, fu)):
             for b, gb in ((0, 1.0 - fv), (1, fv)):
@@ -348,58 +386,72 @@ class Propagator:
                     if w > _MIN_CORNER_WEIGHT:
                         corners.append(((lu + a, lv + b, lw + c), w))
         corners.sort()
-        weights = np.array([w for _, w in corners])
-        weights /= weights.sum()
-        return {k: w for (k, _), w in zip(corners, weights.tolist(), strict=True)}
+        total = 0.0
+        for _, w in corners:
+            total += w
+        return {k: w / total for k, w in corners}
 
     def _translate(
         self, p: FArray, distribution: MotionDistribution, tau_s: float, prior: float
     ) -> FArray:
+        if self._cfg.combine == "sum":
+            y = self._translate_linear(p.reshape(-1) - prior, distribution, tau_s)
+            if y is None:
+                return p.copy()
+            y += prior
+            return _clip01(y).reshape(self._grid.shape)
         merged = self._merged_keys(distribution, tau_s)
         zero = (0, 0, 0)
-        if set(merged) == {zero}:
+        if len(merged) == 1 and zero in merged:
             return p.copy()
         flat = p.reshape(-1)
-        if self._cfg.combine == "sum":
-            mix_key = tuple(sorted(merged.items()))
-            mixed = self._mix.get(mix_key)
-            x = flat - prior
-            if mixed is not None:
-                y = mixed.matrix @ x
-            elif self._grid.n_cells <= _STACK_MAX_CELLS:
-                # One product with the lattice operators stacked (cached per key set: the
-                # same corners recur while the weights change every ping), then the
-                # weighted sum of its blocks.
-                keys = tuple(k for k in merged if k != zero)
-                y = np.asarray([merged[k] for k in keys]) @ (self._stacked(keys) @ x).reshape(
-                    len(keys), -1
-                )
-                if zero in merged:
-                    y += merged[zero] * x
-            else:
-                y = np.zeros_like(flat)
-                for key, w in merged.items():
-                    y += w * (x if key == zero else self.translation_operator(key).matrix @ x)
-            if mixed is None:
-                if len(merged) > _AVERAGE_FROM and mix_key == self._last_mix:
-                    self._mix.put(mix_key, self._average(merged))
-                self._last_mix = mix_key
-            out = np.clip(prior + y, 0.0, 1.0)
-        else:
-            out = np.zeros_like(flat)
-            for key, w in merged.items():
-                if key == zero:
-                    out += w * flat
-                    continue
-                op = self.translation_operator(key)
-                m = op.matrix
-                with np.errstate(divide="ignore"):
-                    terms = np.log1p(-m.data * flat[m.indices])
-                acc = np.bincount(op.rows, weights=terms, minlength=flat.size)
-                out += w * (1.0 - (1.0 - (1.0 - op.covered) * prior) * np.exp(acc))
-            out = np.clip(out, 0.0, 1.0)
-        result: FArray = out.reshape(self._grid.shape)
+        out = np.zeros_like(flat)
+        for key, w in merged.items():
+            if key == zero:
+                out += w * flat
+                continue
+            op = self.translation_operator(key)
+            m = op.matrix
+            with np.errstate(divide="ignore"):
+                terms = np.log1p(-m.data * flat[m.indices])
+            acc = np.bincount(op.rows, weights=terms, minlength=flat.size)
+            out += w * (1.0 - (1.0 - (1.0 - op.covered) * prior) * np.exp(acc))
+        result: FArray = _clip01(out).reshape(self._grid.shape)
         return result
+
+    def _translate_linear(
+        self, x: FArray, distribution: MotionDistribution, tau_s: float
+    ) -> FArray | None:
+        """``W x`` of the sum rule for flat ``x = p - prior`` (a new array); ``None`` when
+        the distribution does not translate at all (``W`` is the identity)."""
+        merged = self._merged_keys(distribution, tau_s)
+        zero = (0, 0, 0)
+        if len(merged) == 1 and zero in merged:
+            return None
+        # Averaged operators exist only for sets of more than _AVERAGE_FROM displacements.
+        mix_key = tuple(sorted(merged.items())) if len(merged) > _AVERAGE_FROM else None
+        mixed = None if mix_key is None else self._mix.get(mix_key)
+        y: FArray
+        if mixed is not None:
+            y = mixed.matrix @ x
+        elif self._grid.n_cells <= _STACK_MAX_CELLS:
+            # One product with the lattice operators stacked (cached per key set: the
+            # same corners recur while the weights change every ping), then the
+            # weighted sum of its blocks.
+            keys = tuple(k for k in merged if k != zero)
+            weights = np.array([merged[k] for k in keys])
+            y = weights @ (self._stacked(keys) @ x).reshape(len(keys), -1)
+            if zero in merged:
+                y += merged[zero] * x
+        else:
+            y = np.zeros_like(x)
+            for key, w in merged.items():
+                y += w * (x if key == zero else self.translation_operator(key).matrix @ x)
+        if mixed is None:
+            if mix_key is not None and mix_key == self._last_mix:
+                self._mix.put(mix_key, self._average(merged))
+            self._last_mix = mix_key
+        return y
 
     def _stacked(self, keys: tuple[Key3, ...]) -> sp.csr_matrix:
         """The operators of ``keys`` stacked row-wise, ``(len(keys) * n, n)`` (cached)."""
@@ -422,8 +474,9 @@ class Propagator:
 
     # -------------------------------------------------------------- rotation
     def _averaged_overlap(self, marginal: Marginal, tau_s: float, axis: int) -> FArray | None:
-        shifts = marginal.nodes * tau_s
-        if not np.any(shifts != 0.0):
+        """Sector overlaps averaged over the marginal's rotations; ``None`` for no rotation."""
+        shifts = [x * tau_s for x in marginal.nodes.tolist()]
+        if not any(shifts):
             return None
         key = ("avg", axis, tau_s, marginal.key())
         cached = self._rot.get(key)
@@ -431,7 +484,8 @@ class Propagator:
             return cached
         edges = self._grid.azimuth_edges_rad if axis == 0 else self._grid.elevation_edges_rad
         stack = sector_overlaps(edges, shifts, "angle" if axis == 0 else "sine")
-        out: FArray = np.tensordot(marginal.weights, stack, axes=1)
+        n = stack.shape[1]
+        out: FArray = (marginal.weights @ stack.reshape(len(shifts), n * n)).reshape(n, n)
         self._rot.put(key, out)
         return out
 
@@ -440,29 +494,42 @@ class Propagator:
             return sector_overlap(self._grid.azimuth_edges_rad, shift_rad, "angle")
         return sector_overlap(self._grid.elevation_edges_rad, shift_rad, "sine")
 
+    def _rotate_linear(
+        self, x: FArray, distribution: MotionDistribution, tau_s: float
+    ) -> FArray | None:
+        """The sum rule's averaged rotation of ``x = p - prior`` (grid-shaped; a new
+        array), or ``None`` when the distribution does not rotate this grid."""
+        A = self._averaged_overlap(distribution.yaw_rate, tau_s, 0) if self._use_yaw else None
+        E = self._averaged_overlap(distribution.pitch_rate, tau_s, 1) if self._use_pitch else None
+        if A is None and E is None:
+            return None
+        n_az, n_el, n_r = self._grid.shape
+        if A is not None:
+            x = (A @ x.reshape(n_az, n_el * n_r)).reshape(n_az, n_el, n_r)
+        if E is not None:
+            x = np.matmul(E, x)
+        return x
+
     def _rotate(
         self, p: FArray, distribution: MotionDistribution, tau_s: float, prior: float
     ) -> FArray:
+        if self._cfg.combine == "sum":
+            x = self._rotate_linear(p - prior, distribution, tau_s)
+            if x is None:
+                return p.copy()
+            x += prior
+            return _clip01(x)
         yaw = distribution.yaw_rate if self._use_yaw else _ZERO
         pitch = distribution.pitch_rate if self._use_pitch else _ZERO
         if not (np.any(yaw.nodes * tau_s != 0.0) or np.any(pitch.nodes * tau_s != 0.0)):
             return p.copy()
         n_az, n_el, n_r = self._grid.shape
-        if self._cfg.combine == "sum":
-            A = self._averaged_overlap(yaw, tau_s, 0)
-            E = self._averaged_overlap(pitch, tau_s, 1)
-            x = p - prior
-            if A is not None:
-                x = (A @ x.reshape(n_az, n_el * n_r)).reshape(n_az, n_el, n_r)
-            if E is not None:
-                x = np.matmul(E, x)
-            return np.clip(prior + x, 0.0, 1.0)
         sect = p.reshape(n_az * n_el, n_r)
         out = np.zeros_like(sect)
         for a, wa in zip((yaw.nodes * tau_s).tolist(), yaw.weights.tolist(), strict=True):
             for e, we in zip((pitch.nodes * tau_s).tolist(), pitch.weights.tolist(), strict=True):
                 out += wa * we * self._union_rotation_sample(sect, a, e, prior)
-        return np.clip(out, 0.0, 1.0).reshape(self._grid.shape)
+        return _clip01(out).reshape(self._grid.shape)
 
     def _union_rotation_sample(
         self, sect: FArray, yaw: float, pitch: float, prior: float
@@ -509,6 +576,8 @@ class Propagator:
         distribution: MotionDistribution,
         tau_s: float,
         prior: float,
+        *,
+        check: bool = True,
     ) -> FArray:
         """Occupancy probability after ``tau_s`` of motion drawn from ``distribution``.
 
@@ -523,11 +592,17 @@ class Propagator:
             the identity.
         prior
             Probability given to the parts of cells that enter from outside the map.
+        check
+            ``False`` skips validating the arguments, for a caller whose state is valid
+            by construction (the avoider's own map, every ping); wrong arguments then give
+            wrong results instead of an error.
 
         Returns
         -------
         ndarray
-            New probabilities, shape ``grid.shape``, in ``[0, 1]``.
+            New probabilities, shape ``grid.shape``, in ``[0, 1]``. With the sum rule the
+            translation and rotation are applied as one linear map of ``p - prior``,
+            clipped once.
 
         Raises
         ------
@@ -536,5 +611,18 @@ class Propagator:
             ``distribution`` not a :class:`MotionDistribution`; ``tau_s`` negative or not
             finite; ``prior`` outside ``[0, 1]``.
         """
-        p, dist, tau, pr = self._check(probability, distribution, tau_s, prior)
-        return self._rotate(self._translate(p, dist, tau, pr), dist, tau, pr)
+        if check:
+            p, dist, tau, pr = self._check(probability, distribution, tau_s, prior)
+        else:
+            p, dist, tau, pr = np.asarray(probability), distribution, tau_s, prior
+        if self._cfg.combine != "sum":
+            return self._rotate(self._translate(p, dist, tau, pr), dist, tau, pr)
+        x = p.reshape(-1) - pr
+        y = self._translate_linear(x, dist, tau)
+        z = self._rotate_linear((x if y is None else y).reshape(self._grid.shape), dist, tau)
+        if z is None:
+            if y is None:
+                return p.copy()
+            z = y.reshape(self._grid.shape)
+        z += pr
+        return _clip01(z)
