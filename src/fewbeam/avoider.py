@@ -398,7 +398,9 @@ class Avoider:
         self._last_good_ping_t: float | None = None
         self._last_speed: tuple[float, float] | None = None
         self._dead_count = np.zeros(self._geometry.n_beams, dtype=np.int64)
+        self._dead_count_any = False
         self._prev_levels: FloatArray | None = None
+        self._prev_has_nan = False
         self._idle_pings = 0
 
     # ----------------------------------------------------------------- step
@@ -523,45 +525,56 @@ class _Step:
         return ping.level_db, ping.t_s
 
     def _screen_levels(self, levels: FloatArray) -> FloatArray:
-        """Mark missing, invalid, dead and noisy samples as NaN; count them."""
+        """Mark missing, invalid, dead and noisy samples as NaN; count them.
+
+        ``levels`` is the ping's read-only array; it is returned as it is when nothing is
+        to be marked (the usual ping), otherwise a copy with the marks.
+        """
         cfg, av, g = self.cfg, self.av, self.av.geometry
-        lv = levels.copy()
-        missing = np.isnan(lv)
-        with np.errstate(invalid="ignore"):
-            invalid = ~missing & ~(
-                (lv >= cfg.measurement.min_level_db) & (lv <= cfg.measurement.max_level_db)
-            )
-        if missing.any():
-            self.counts["missing"] = int(missing.sum())
-            self.flag(HealthFlag.LEVELS_MISSING, f"{self.counts['missing']} samples missing")
-        if invalid.any():
-            self.counts["invalid"] = int(invalid.sum())
-            self.flag(
-                HealthFlag.LEVELS_INVALID,
-                f"{self.counts['invalid']} samples infinite or outside "
-                f"[{cfg.measurement.min_level_db:g}, {cfg.measurement.max_level_db:g}] dB",
-            )
-            lv[invalid] = np.nan
-        sat = cfg.measurement.saturation_db
-        if sat is not None:
-            n_sat = int(np.count_nonzero(lv >= sat))
-            if n_sat:
-                self.counts["saturated"] = n_sat
-                self.flag(HealthFlag.SATURATED, f"{n_sat} samples at or above saturation")
-        # Dead or stuck beams: all missing, or constant over range, or identical to last ping.
-        finite = np.isfinite(lv)
+        m = cfg.measurement
+        row_min, row_max = levels.min(axis=1), levels.max(axis=1)  # NaN if a row has one
+        lo, hi = float(row_min.min()), float(row_max.max())
+        lv = levels
+        if lo >= m.min_level_db and hi <= m.max_level_db:  # False for NaN
+            # Every sample present and within bounds (the usual ping): no per-sample masks.
+            if m.saturation_db is not None and hi >= m.saturation_db:
+                self._count_saturated(lv, m.saturation_db)
+            dead_now = row_max - row_min <= 1e-9
+        else:
+            lv = levels.copy()
+            missing = np.isnan(lv)
+            with np.errstate(invalid="ignore"):
+                invalid = ~missing & ~((lv >= m.min_level_db) & (lv <= m.max_level_db))
+            if missing.any():
+                self.counts["missing"] = int(missing.sum())
+                self.flag(HealthFlag.LEVELS_MISSING, f"{self.counts['missing']} samples missing")
+            if invalid.any():
+                self.counts["invalid"] = int(invalid.sum())
+                self.flag(
+                    HealthFlag.LEVELS_INVALID,
+                    f"{self.counts['invalid']} samples infinite or outside "
+                    f"[{m.min_level_db:g}, {m.max_level_db:g}] dB",
+                )
+                lv[invalid] = np.nan
+            if m.saturation_db is not None:
+                self._count_saturated(lv, m.saturation_db)
+            # Dead or stuck beams: all missing, or constant over range.
+            finite = np.isfinite(lv)
+            with np.errstate(invalid="ignore"):
+                constant = np.nanmax(np.where(finite, lv, -np.inf), axis=1) - np.nanmin(
+                    np.where(finite, lv, np.inf), axis=1
+                )
+            dead_now = ~finite.any(axis=1) | (constant <= 1e-9)
+        # ... or identical to the last ping (NaN matching NaN).
         resent = False
-        with np.errstate(invalid="ignore"):
-            constant = np.nanmax(np.where(finite, lv, -np.inf), axis=1) - np.nanmin(
-                np.where(finite, lv, np.inf), axis=1
-            )
-        dead_now = ~finite.any(axis=1) | (constant <= 1e-9)
-        if av._prev_levels is not None:
-            same = np.all(
-                (lv == av._prev_levels) | (np.isnan(lv) & np.isnan(av._prev_levels)), axis=1
-            )
-            dead_now |= same
-            if same.all() and finite.any():
+        prev = av._prev_levels
+        if prev is not None:
+            same = lv == prev
+            if lv is not levels or av._prev_has_nan:
+                same |= np.isnan(lv) & np.isnan(prev)
+            same_rows = same.all(axis=1)
+            dead_now |= same_rows
+            if same_rows.all() and (lv is levels or np.isfinite(lv).any()):
                 # Every beam repeats the last ping bit for bit under a new time: a re-sent
                 # ping. Counting its evidence twice would make the map overconfident.
                 self.flag(
@@ -569,22 +582,30 @@ class _Step:
                     "levels identical to the last ping's in every beam (re-sent): not used",
                 )
                 resent = True
-        av._prev_levels = lv.copy()
-        av._dead_count = np.where(dead_now, av._dead_count + 1, 0)
-        dead = av._dead_count >= cfg.dead_beam_pings
-        if dead.any():
-            self.dead = tuple(n for n, d in zip(g.beam_names, dead, strict=True) if d)
-            self.flag(HealthFlag.BEAM_DEAD, f"dead or stuck beams not used: {', '.join(self.dead)}")
-            lv[dead] = np.nan
+        # Kept as the last ping's: the ping's own read-only array, or a copy of the marks.
+        av._prev_levels = levels if lv is levels else lv.copy()
+        av._prev_has_nan = lv is not levels
+        if dead_now.any() or av._dead_count_any:
+            av._dead_count = np.where(dead_now, av._dead_count + 1, 0)
+            av._dead_count_any = bool(av._dead_count.any())
+            dead = av._dead_count >= cfg.dead_beam_pings
+            if dead.any():
+                self.dead = tuple(n for n, d in zip(g.beam_names, dead, strict=True) if d)
+                self.flag(
+                    HealthFlag.BEAM_DEAD, f"dead or stuck beams not used: {', '.join(self.dead)}"
+                )
+                lv = lv.copy() if lv is levels else lv
+                lv[dead] = np.nan
         if resent:
-            lv[:] = np.nan
+            lv = np.full_like(levels, np.nan)
         if cfg.boat_noise_rejection and av._background.ready:
             # Broadband noise is part of the background (H0), not an obstacle: the
             # estimator learns every beam-ping as received, flagged or lifted, so that it
             # catches up with lasting noise and the test below only covers its lag. Only
             # the map reads the noise-screened levels.
             self.background_levels = lv.copy()
-            excess = np.where(np.isfinite(lv), lv - av._background.background_db, np.nan)
+            lv = lv.copy() if lv is levels else lv
+            excess = np.where(np.isfinite(lv), lv - av._background.background_db_view(), np.nan)
             rows = np.isfinite(excess).any(axis=1)  # nanmedian warns on an all-NaN row
             raised = np.full(g.n_beams, np.nan)
             raised[rows] = np.nanmedian(excess[rows], axis=1)
@@ -606,6 +627,13 @@ class _Step:
                 )
                 lv[noisy] = np.nan
         return lv
+
+    def _count_saturated(self, lv: FloatArray, saturation_db: float) -> None:
+        with np.errstate(invalid="ignore"):
+            n_sat = int(np.count_nonzero(lv >= saturation_db))
+        if n_sat:
+            self.counts["saturated"] = n_sat
+            self.flag(HealthFlag.SATURATED, f"{n_sat} samples at or above saturation")
 
     def _motion(self, t: float) -> MotionDistribution:
         """The velocity distribution for this interval; sets the speed for the decision."""

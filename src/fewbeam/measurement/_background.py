@@ -206,21 +206,21 @@ class BackgroundEstimator:
         full = np.minimum(i + h, self.n_bins - 1) - np.maximum(i - h, 0) + 1
         # Tables for the common case of a ping whose samples are all usable.
         self._n_used_full = np.ascontiguousarray(np.broadcast_to(full, (self.n_beams, self.n_bins)))
-        beam, bin_ = np.nonzero(self._n_used_full != w)
-        # For a ping with every sample usable: flat indices of the partial windows in the
-        # padded array, of their cells in a (n_beams, n_bins) array, and of each sorted
-        # window's lower median.
-        width = self.n_bins + 2 * self.smoothing_half_width_bins
-        self._partial_full_take = (
-            beam[:, np.newaxis] * width + bin_[:, np.newaxis] + np.arange(w),
-            beam * self.n_bins + bin_,
-            (np.arange(beam.size), self._rank[self._n_used_full[beam, bin_]]),
-        )
+        # The lower median's 0-based rank among a full-ping window's sorted samples.
+        rank_full = self._rank[self._n_used_full]
+        self._lower_rank_full = [
+            (r, rank_full == r)
+            for r in range(self.smoothing_half_width_bins)
+            if (rank_full == r).any()
+        ]
         self._inv_median_mean_full = self._inv_median_mean[self._n_used_full]
         self._inv_kappa_full = self._inv_kappa[self._n_used_full]
-        self._pad = np.full(
-            (self.n_beams, self.n_bins + 2 * self.smoothing_half_width_bins), np.inf
-        )
+        # The beams padded with h samples at each end, in one flat buffer with 2h more at
+        # the end, so that each of the 2h + 1 shifted copies is a contiguous slice.
+        width = self.n_bins + 2 * self.smoothing_half_width_bins
+        self._pad_flat = np.full(self.n_beams * width + 2 * self.smoothing_half_width_bins, np.inf)
+        self._pad = self._pad_flat[: self.n_beams * width].reshape(self.n_beams, width)
+        self._csum = np.zeros(self._pad_flat.size + 1, dtype=np.int64)
         self.reset()
 
     # ------------------------------------------------------------------ state
@@ -318,7 +318,11 @@ class BackgroundEstimator:
         all_usable = bool(usable.all())
         sample, n_used = self._smoothed_intensity(z, usable, all_usable)
         m = self._mean
-        inv_kappa = self._inv_kappa_full if n_used is self._n_used_full else self._inv_kappa[n_used]
+        inv_kappa = (
+            self._inv_kappa_full
+            if n_used is self._n_used_full
+            else np.take(self._inv_kappa, n_used)
+        )
         with np.errstate(invalid="ignore"):  # NaN in cells that are not updated
             if self._min_count + 1.0 >= 1.0 / alpha:
                 gain: float | FloatArray = alpha
@@ -348,43 +352,42 @@ class BackgroundEstimator:
     ) -> tuple[FloatArray, IntArray]:
         """Bias-corrected running lower median along range, as intensity; and its count.
 
-        Unusable samples become ``+inf`` so that they sort last. Where all ``2h + 1``
-        samples of a window are usable, the median comes from an element-wise min/max
-        selection network over the shifted copies; the other cells (the ends of each
-        beam, the neighbours of unusable samples) sort their few windows directly.
+        Unusable samples (and the padding beyond each beam's ends) become ``+inf`` so that
+        they sort last: the lower median of a window's ``k`` usable samples is then its
+        ``((k + 1) // 2)``-th smallest value. The few order statistics needed come from
+        element-wise min/max selection networks over shifted copies of the padded beams,
+        laid out flat so that every shifted copy is contiguous, and each cell picks the
+        one its count asks for.
         """
         h = self.smoothing_half_width_bins
         w = 2 * h + 1
         n = self.n_bins
-        pad = self._pad
         if all_usable is None:
             all_usable = bool(usable.all())
+        inner = self._pad[:, h : h + n]
+        np.copyto(inner, z)
+        if not all_usable:
+            np.copyto(inner, np.inf, where=~usable)
+        flat = self._pad_flat
+        size = self._pad.size
+        rows = [flat[j : j + size] for j in range(w)]
+        stats = [a.reshape(self._pad.shape)[:, :n] for a in _lowest_order_statistics(rows)]
+        med = stats[-1].copy()  # the median of a full window
         if all_usable:
-            np.copyto(pad[:, h : h + n], z)
-        else:
-            np.copyto(pad[:, h : h + n], np.where(usable, z, np.inf))
-        rows = [pad[:, j : j + n] for j in range(w)]
-        med = _median_of_rows(rows)
-        if all_usable:
-            # The ends of each beam, with their windows' places precomputed (flat indices).
             n_used = self._n_used_full
+            lower = self._lower_rank_full
             scale = self._inv_median_mean_full
-            src, dest, pick = self._partial_full_take
-            if dest.size:
-                win = np.take(pad, src)
-                win.sort(axis=1)
-                np.put(med, dest, win[pick])
         else:
-            ok = np.isfinite(pad)
-            n_used = np.zeros((self.n_beams, n), dtype=np.int64)
-            for j in range(w):
-                n_used += ok[:, j : j + n]
-            beam, bin_ = np.nonzero(n_used != w)
-            scale = self._inv_median_mean[n_used]
-            if beam.size:
-                win = pad[beam[:, np.newaxis], bin_[:, np.newaxis] + np.arange(w)]
-                win.sort(axis=1)
-                med[beam, bin_] = win[np.arange(beam.size), self._rank[n_used[beam, bin_]]]
+            # Usable samples per window from a running sum (the padding is not usable).
+            csum = self._csum
+            np.cumsum(np.isfinite(flat), out=csum[1:])
+            count = csum[w : w + size] - csum[:size]
+            n_used = count.reshape(self._pad.shape)[:, :n]
+            rank = np.take(self._rank, n_used)
+            lower = [(r, rank == r) for r in range(w // 2)]
+            scale = np.take(self._inv_median_mean, n_used)
+        for r, where in lower:  # windows with fewer usable samples take a lower rank
+            np.copyto(med, stats[r], where=where)
         med *= math.log(10.0) / 10.0
         with np.errstate(over="ignore", invalid="ignore"):  # +inf where nothing is usable
             out = np.exp(med, out=med)
@@ -415,27 +418,38 @@ class BackgroundEstimator:
         return ex
 
 
-def _median_of_rows(rows: list[FloatArray]) -> FloatArray:
-    """Element-wise median of an odd number of equally shaped arrays (a new array)."""
+def _lowest_order_statistics(rows: list[FloatArray]) -> list[FloatArray]:
+    """Element-wise smallest, second smallest, ... up to the median of an odd number
+    ``w`` of equally shaped arrays: ``w // 2 + 1`` new arrays.
+
+    Selection networks for ``w`` = 1, 3 and 5 (pairs ``(a, b)`` and ``(c, d)`` sorted,
+    then merged with ``e``); an odd-even transposition sort otherwise.
+    """
     w = len(rows)
     if w == 1:
-        return rows[0].copy()
+        return [rows[0].copy()]
     if w == 3:
         a, b, c = rows
-        return np.maximum(np.minimum(a, b), np.minimum(np.maximum(a, b), c))
-    if w == 5:  # f = max(min(a,b), min(c,d)), g = min(max(a,b), max(c,d)), median3(e, f, g)
+        lo, hi = np.minimum(a, b), np.maximum(a, b)
+        return [np.minimum(lo, c), np.maximum(lo, np.minimum(hi, c))]
+    if w == 5:
         a, b, c, d, e = rows
-        f = np.maximum(np.minimum(a, b), np.minimum(c, d))
-        g = np.minimum(np.maximum(a, b), np.maximum(c, d))
-        return np.maximum(np.minimum(f, g), np.minimum(np.maximum(f, g), e))
+        lo_ab, hi_ab = np.minimum(a, b), np.maximum(a, b)
+        lo_cd, hi_cd = np.minimum(c, d), np.maximum(c, d)
+        first4 = np.minimum(lo_ab, lo_cd)
+        f = np.maximum(lo_ab, lo_cd)
+        g = np.minimum(hi_ab, hi_cd)
+        second4 = np.minimum(f, g)  # the second smallest of a, b, c, d
+        third = np.maximum(second4, np.minimum(np.maximum(f, g), e))
+        second = np.minimum(np.maximum(first4, e), second4)
+        return [np.minimum(first4, e), second, third]
     stack = np.stack(rows)  # odd-even transposition sort, w rounds
     for r in range(w):
-        lo, hi = stack[r % 2 : w - 1 : 2], stack[r % 2 + 1 : w : 2]
-        low = np.minimum(lo, hi)
-        np.maximum(lo, hi, out=hi)
-        lo[...] = low
-    middle: FloatArray = stack[w // 2].copy()
-    return middle
+        lo_, hi_ = stack[r % 2 : w - 1 : 2], stack[r % 2 + 1 : w : 2]
+        low = np.minimum(lo_, hi_)
+        np.maximum(lo_, hi_, out=hi_)
+        lo_[...] = low
+    return [stack[k].copy() for k in range(w // 2 + 1)]
 
 
 def _is_real(value: object) -> bool:
