@@ -55,8 +55,11 @@ __all__ = ["BenchReport", "BenchmarkCheckError", "format_table", "run_benchmarks
 
 Progress = Callable[[str], None]
 
-#: Goals of issue 7 (this project's reference machine, one core): (key path, bound, kind).
+#: Goals of issues 4 and 7 (this project's reference machine, one core): (name, key path,
+#: bound, kind). Issue 4 asks the default (2 x 2-D) step for a p50 of 0.5 ms; issue 7 sets
+#: the stricter targets.
 GOALS: tuple[tuple[str, str, float, str], ...] = (
+    ("2x2d step p50, issue 4 (us)", "avoider_step_us.2x2d.p50", 500.0, "max"),
     ("2x2d step p50 (us)", "avoider_step_us.2x2d.p50", 200.0, "max"),
     ("2x2d step p99 (us)", "avoider_step_us.2x2d.p99", 500.0, "max"),
     ("3d step p50 (us)", "avoider_step_us.3d.p50", 1000.0, "max"),

@@ -246,17 +246,15 @@ class BackgroundEstimator:
         NaN where a cell has had no usable sample since the last reset. Before ``ready``
         the values are the average of the few pings seen so far (noisier, not biased).
         """
-        if self._background_db is None:
-            self._background_db = 10.0 * np.log10(self._mean)
-            self._background_db.flags.writeable = False
-        out: FloatArray = self._background_db.copy()
+        out: FloatArray = self.background_db_view().copy()
         return out
 
     def background_db_view(self) -> FloatArray:
         """:attr:`background_db` as a read-only view of the cached values (no copy; valid
         until the next :meth:`update` or :meth:`reset`)."""
-        self.background_db  # noqa: B018 (fills the cache)
-        assert self._background_db is not None
+        if self._background_db is None:
+            self._background_db = 10.0 * np.log10(self._mean)
+            self._background_db.flags.writeable = False
         return self._background_db
 
     @property
