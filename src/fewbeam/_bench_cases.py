@@ -25,7 +25,7 @@ from fewbeam._bench_oracles import (
     propagate_oracle,
 )
 from fewbeam.avoider import Avoider, AvoiderConfig, Waypoint
-from fewbeam.decision import DecisionMaker
+from fewbeam.decision import DecisionMaker, DecisionResult
 from fewbeam.errors import FewbeamError
 from fewbeam.map import PolarMap
 from fewbeam.measurement import BackgroundEstimator, log_likelihood_ratio
@@ -271,10 +271,14 @@ class _Parts:
             exclude = res.llr > 5.0
         self.background.update(ping.level_db, ping.t_s, exclude=exclude)
 
-    def decide(self, nav: NavState) -> bool:
+    def choose(self, nav: NavState) -> DecisionResult:
+        """The decision on the map as it stands, toward :data:`WAYPOINT`."""
         probs = tuple(g.probability() for g in self.map.grids)
         speed = min(max(float(nav.speed_mps or 0.0), 0.0), self.cfg.decision.max_speed_mps)
-        return self.decider.choose(probs, speed, (WAYPOINT.heading_rad, 0.0)).takeover
+        return self.decider.choose(probs, speed, (WAYPOINT.heading_rad, 0.0))
+
+    def decide(self, nav: NavState) -> bool:
+        return self.choose(nav).takeover
 
 
 def _check_parts(parts: _Parts, seq: StepSequence) -> dict[str, float]:
