@@ -459,6 +459,10 @@ class _Step:
         self.noisy: tuple[str, ...] = ()
         # Levels the background learns when boat-noise rejection changed the map's levels.
         self.background_levels: FloatArray | None = None
+        # Whether the screened levels are the ping's own, every sample present and in
+        # bounds; whether the background in use has no NaN.
+        self.clean = False
+        self.background_complete = False
         self.speed = avoider.config.nominal_speed_mps
 
     def flag(self, f: HealthFlag, message: str) -> None:
@@ -626,6 +630,7 @@ class _Step:
                     f"{', '.join(self.noisy)}",
                 )
                 lv[noisy] = np.nan
+        self.clean = lv is levels
         return lv
 
     def _count_saturated(self, lv: FloatArray, saturation_db: float) -> None:
@@ -735,6 +740,7 @@ class _Step:
             except Exception:
                 bg = np.empty(0)
             if bg.shape == (g.n_beams, g.n_bins) and np.isfinite(bg).all():
+                self.background_complete = True
                 return bg
             self.flag(
                 HealthFlag.BACKGROUND_INVALID,
@@ -744,6 +750,7 @@ class _Step:
             self.flag(HealthFlag.BACKGROUND_INVALID, "no background supplied: the estimate is used")
         if not av._background.ready:
             return None
+        self.background_complete = av._background.complete
         return av._background.background_db_view()
 
     def _update(self, levels: FloatArray, t: float) -> None:
@@ -761,11 +768,18 @@ class _Step:
             adaptive = cfg.adaptive_sensitivity and av._adaptive.ready
             sens = av._adaptive.sensitivity_db[:, np.newaxis] if adaptive else model.sensitivity_db
             # The screened levels are NaN or within the model's bounds: valid wherever
-            # the background is known too (the checks of log_likelihood_ratio hold).
-            valid = ~np.isnan(levels)
-            valid &= ~np.isnan(bg)
+            # the background is known too (the checks of log_likelihood_ratio hold). A
+            # clean ping on a complete background is valid everywhere.
+            valid: npt.NDArray[np.bool_] | None = None
+            if not (self.clean and self.background_complete):
+                valid = ~np.isnan(levels)
+                valid &= ~np.isnan(bg)
             sat = model.saturation_db
-            saturated = _NO_SATURATION if sat is None else valid & (levels >= sat)
+            if sat is None:
+                saturated = _NO_SATURATION
+            else:
+                with np.errstate(invalid="ignore"):
+                    saturated = levels >= sat if valid is None else valid & (levels >= sat)
             llr = llr_values(levels, bg, model, sens, valid, saturated)
             if cfg.adaptive_sensitivity:
                 av._adaptive.update(levels, bg, t)

@@ -249,6 +249,12 @@ class BackgroundEstimator:
         out: FloatArray = self.background_db_view().copy()
         return out
 
+    @property
+    def complete(self) -> bool:
+        """Whether every cell has had a usable sample since the last reset (no NaN in
+        :attr:`background_db`)."""
+        return self._min_count > 0
+
     def background_db_view(self) -> FloatArray:
         """:attr:`background_db` as a read-only view of the cached values (no copy; valid
         until the next :meth:`update` or :meth:`reset`)."""
@@ -337,6 +343,10 @@ class BackgroundEstimator:
             self._mean = blended  # every cell usable and seen before: all blended
             self._counts += 1
             self._min_count += 1
+        elif self._min_count > 0:  # every cell seen before: blend the usable ones
+            self._mean = np.where(usable, blended, m)
+            self._counts += usable
+            self._min_count = int(self._counts.min())
         else:
             old = usable & (self._counts > 0)
             self._mean = np.where(old, blended, np.where(usable, sample, m))
@@ -381,8 +391,9 @@ class BackgroundEstimator:
             np.cumsum(np.isfinite(flat), out=csum[1:])
             count = csum[w : w + size] - csum[:size]
             n_used = count.reshape(self._pad.shape)[:, :n]
-            rank = np.take(self._rank, n_used)
-            lower = [(r, rank == r) for r in range(w // 2)]
+            # The lower median of k samples has rank max((k + 1) // 2 - 1, 0), which is at
+            # most r exactly when k <= 2 r + 2: assigned from the highest rank down.
+            lower = [(r, n_used <= 2 * r + 2) for r in range(w // 2 - 1, -1, -1)]
             scale = np.take(self._inv_median_mean, n_used)
         for r, where in lower:  # windows with fewer usable samples take a lower rank
             np.copyto(med, stats[r], where=where)

@@ -227,15 +227,17 @@ def llr_values(
     mu0: FloatArray,
     model: MeasurementModel,
     delta: float | FloatArray,
-    valid: BoolArray,
+    valid: BoolArray | None,
     saturated: BoolArray,
 ) -> FloatArray:
     """The LLR of :func:`log_likelihood_ratio` from arguments already checked (a new array).
 
     ``z`` and ``mu0`` are float arrays of one shape, ``mu0`` without infinities;
     ``delta`` is a scalar or broadcasts to them (dB); ``valid`` marks the samples to
-    score (the others get 0) and ``saturated`` the valid samples at or above
-    ``model.saturation_db``. For callers that screen their data themselves, every ping.
+    score (the others get 0), ``None`` when every sample is valid (finite and within the
+    model's bounds, with a finite ``mu0``); ``saturated`` marks the valid samples at or
+    above ``model.saturation_db``. For callers that screen their data themselves, every
+    ping.
     """
     z_eff = z if model.saturation_db is None else np.minimum(z, model.saturation_db)
     with np.errstate(invalid="ignore"):  # NaN and inf - inf where the sample is not valid
@@ -262,6 +264,8 @@ def llr_values(
             us, ds = u0[saturated], dd[saturated]
             llr[saturated] = log_ndtr(ds - us) - log_ndtr(-us)
     np.clip(llr, -model.max_abs_llr, model.max_abs_llr, out=llr)
+    if valid is None:
+        return llr
     out: FloatArray = np.where(valid, llr, 0.0)
     return out
 

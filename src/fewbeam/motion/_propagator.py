@@ -92,6 +92,24 @@ class _LRU(Generic[K, V]):
 _SHARED_OPERATORS = _LRU(256)
 
 
+def _linear_overlaps(edges: FArray) -> tuple[float, FArray, FArray, FArray]:
+    """``(limit, W(0), dW/dt for t > 0, dW/dt for t < 0)`` of the azimuth overlaps.
+
+    Each overlap ``|[b0, b1] ∩ [a0 - t, a1 - t]| / (b1 - b0)`` is piecewise linear in the
+    shift ``t``, with breaks only where a shifted edge meets an edge: at differences of two
+    edges. Below the smallest non-zero difference (``limit``) it is linear on each side of
+    zero, so these slopes give it exactly (to rounding).
+    """
+    diffs = np.abs(edges[:, None] - edges[None, :])
+    nonzero = diffs[diffs > 1e-12]
+    limit = float(nonzero.min()) if nonzero.size else math.inf
+    if not math.isfinite(limit):
+        return 0.0, np.zeros((0, 0)), np.zeros((0, 0)), np.zeros((0, 0))
+    h = 0.5 * limit
+    w = sector_overlaps(edges, [0.0, h, -h], "angle")
+    return limit, w[0], (w[1] - w[0]) / h, (w[0] - w[2]) / h
+
+
 def _clip01(a: FArray) -> FArray:
     """``a`` clipped to ``[0, 1]`` in place (the same values as ``np.clip``)."""
     np.maximum(a, 0.0, out=a)
@@ -180,6 +198,7 @@ class Propagator:
         self._stack: _LRU[tuple[Key3, ...], sp.csr_matrix] = _LRU(_STACK_CACHE)
         self._use_yaw = grid.kind in ("3d", "horizontal")
         self._use_pitch = grid.kind in ("3d", "vertical")
+        self._yaw_linear = _linear_overlaps(grid.azimuth_edges_rad)
 
     @property
     def grid(self) -> PolarGrid:
@@ -478,6 +497,19 @@ class Propagator:
         shifts = [x * tau_s for x in marginal.nodes.tolist()]
         if not any(shifts):
             return None
+        if axis == 0 and max(abs(t) for t in shifts) < self._yaw_linear[0]:
+            # Azimuth overlaps are linear in the shift on each side of zero until an edge
+            # meets another: the average is exact from the two one-sided slopes.
+            _, w0, up, down = self._yaw_linear
+            pos = neg = 0.0
+            for w, t in zip(marginal.weights.tolist(), shifts, strict=True):
+                if t > 0.0:
+                    pos += w * t
+                else:
+                    neg += w * t
+            out: FArray = w0 + pos * up
+            out += neg * down
+            return out
         key = ("avg", axis, tau_s, marginal.key())
         cached = self._rot.get(key)
         if cached is not None:
@@ -485,7 +517,7 @@ class Propagator:
         edges = self._grid.azimuth_edges_rad if axis == 0 else self._grid.elevation_edges_rad
         stack = sector_overlaps(edges, shifts, "angle" if axis == 0 else "sine")
         n = stack.shape[1]
-        out: FArray = (marginal.weights @ stack.reshape(len(shifts), n * n)).reshape(n, n)
+        out = (marginal.weights @ stack.reshape(len(shifts), n * n)).reshape(n, n)
         self._rot.put(key, out)
         return out
 
