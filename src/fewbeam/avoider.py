@@ -42,7 +42,6 @@ __all__ = ["Avoider", "AvoiderConfig", "Decision", "Health", "HealthFlag", "Wayp
 FloatArray = npt.NDArray[np.float64]
 #: Samples with a log-likelihood ratio above this (nats) are not learnt as background.
 _EXCLUDE_LLR = 5.0
-_NO_SATURATION = np.zeros((0, 0), dtype=np.bool_)
 Representation = Literal["2x2d", "3d"]
 BackgroundSource = Literal["estimated", "model"]
 
@@ -775,11 +774,9 @@ class _Step:
                 valid = ~np.isnan(levels)
                 valid &= ~np.isnan(bg)
             sat = model.saturation_db
-            if sat is None:
-                saturated = _NO_SATURATION
-            else:
-                with np.errstate(invalid="ignore"):
-                    saturated = levels >= sat if valid is None else valid & (levels >= sat)
+            saturated: npt.NDArray[np.bool_] | None = None
+            if sat is not None:
+                saturated = levels >= sat if valid is None else valid & (levels >= sat)
             llr = llr_values(levels, bg, model, sens, valid, saturated)
             if cfg.adaptive_sensitivity:
                 av._adaptive.update(levels, bg, t)

@@ -99,6 +99,16 @@ class _Operator:
         return cls(matrix, ts, forward.reshape(-1, 3), side_up)
 
 
+def _weighted_side_up(grid: PolarGrid, weight: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
+    """``weight`` times the (starboard, up) components of each cell's centre direction."""
+    a = grid.azimuth_centres_rad[:, None, None]
+    e = grid.elevation_centres_rad[None, :, None]
+    ones = np.ones(grid.shape)
+    side = (np.cos(e) * np.sin(a) * ones).reshape(-1)
+    up = (np.sin(e) * ones).reshape(-1)
+    return np.stack([weight * side, weight * up], axis=1)
+
+
 class DecisionMaker:
     """Scores the avoidance actions on the polar map and applies the takeover rule.
 
@@ -191,7 +201,11 @@ class DecisionMaker:
         self._cache: OrderedDict[int, _Operator] = OrderedDict()
         self._held: str | None = None
         self._held_count = 0
-        self._direction_cache: dict[int, npt.NDArray[np.float64]] = {}
+        # Per grid, the near-cell weight times the starboard and up components of every
+        # cell's centre direction, (n_cells, 2): the tie-break's evidence is p @ this.
+        self._side_up = tuple(
+            _weighted_side_up(g, w) for g, w in zip(gs, self._weights, strict=True)
+        )
 
     # ------------------------------------------------------------ properties
     @property
@@ -426,8 +440,8 @@ class DecisionMaker:
             return i_best
         # Evidence e = Σ_c w_i p_c u_c (starboard and up components).
         side, up = 0.0, 0.0
-        for grid, p in zip(self._grids, probabilities, strict=True):
-            e = np.asarray(p, dtype=np.float64).reshape(-1) @ self._weighted_directions(grid)
+        for side_up, p in zip(self._side_up, probabilities, strict=True):
+            e = np.asarray(p, dtype=np.float64).reshape(-1) @ side_up
             side += float(e[0])
             up += float(e[1])
         if side == 0.0 and up == 0.0:
@@ -435,25 +449,6 @@ class DecisionMaker:
         # Mean final forward vectors (body frame, y starboard, z up here) against it.
         toward = op.mean_side_up[tied] @ np.array([side, up])
         return tied[int(np.argmin(toward))]
-
-    def _weighted_directions(self, grid: PolarGrid) -> npt.NDArray[np.float64]:
-        """Near-cell weight times the starboard and up components of every cell's centre
-        direction, ``(n_cells, 2)`` (cached per grid)."""
-        cached = self._direction_cache.get(id(grid))
-        if cached is None:
-            a = grid.azimuth_centres_rad[:, None, None]
-            e = grid.elevation_centres_rad[None, :, None]
-            ones = np.ones(grid.shape)
-            w = self._weights[self._grids.index(grid)]
-            cached = np.stack(
-                [
-                    w * (np.cos(e) * np.sin(a) * ones).reshape(-1),
-                    w * (np.sin(e) * ones).reshape(-1),
-                ],
-                axis=1,
-            )
-            self._direction_cache[id(grid)] = cached
-        return cached
 
     # ----------------------------------------------------------- hysteresis
     def _takeover(self, p: Mapping[str, float], best: str) -> tuple[bool, str]:

@@ -247,18 +247,7 @@ class OccupancyGrid:
             ``llr`` containing infinities.
         """
         if not check:
-            self._probability = None
-            if self._obs_sectors is not None:  # every sector observed: a view of the state
-                cells = self._obs_sectors
-                cells += np.asarray(llr)[self._obs_rows]
-                np.clip(cells, self._l_min, self._l_max, out=cells)
-            else:
-                cells = (
-                    self._log_odds[self._obs_j, self._obs_k, :] + np.asarray(llr)[self._obs_rows]
-                )
-                self._log_odds[self._obs_j, self._obs_k, :] = np.clip(
-                    cells, self._l_min, self._l_max
-                )
+            self._add_sector_rows(np.asarray(llr)[self._obs_rows])
             return
         a = np.asarray(llr, dtype=np.float64)
         need_rows = int(self._grid.sector_beam.max()) + 1
@@ -278,9 +267,17 @@ class OccupancyGrid:
             if v.dtype != np.bool_:
                 raise InputError(f"valid must be a boolean array, got dtype {v.dtype}")
             keep &= v[self._obs_rows]
-        add = np.where(keep, rows, 0.0)
+        self._add_sector_rows(np.where(keep, rows, 0.0))
+
+    def _add_sector_rows(self, rows: npt.NDArray[np.float64]) -> None:
+        """Add one row (``n_r`` bins) to each observed sector's log-odds, then clamp."""
         self._probability = None
-        cells = self._log_odds[self._obs_j, self._obs_k, :] + add
+        if self._obs_sectors is not None:  # every sector observed: a view of the state
+            cells = self._obs_sectors
+            cells += rows
+            np.clip(cells, self._l_min, self._l_max, out=cells)
+            return
+        cells = self._log_odds[self._obs_j, self._obs_k, :] + rows
         self._log_odds[self._obs_j, self._obs_k, :] = np.clip(cells, self._l_min, self._l_max)
 
     def reset(self) -> None:

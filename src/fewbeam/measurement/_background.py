@@ -193,8 +193,6 @@ class BackgroundEstimator:
         self._clip = 10.0 ** (self.clip_db / 10.0)
         w = 2 * self.smoothing_half_width_bins + 1
         # Tables indexed by the number of usable samples in a window (0 .. w).
-        n = np.arange(w + 1)
-        self._rank = np.maximum((n + 1) // 2 - 1, 0)  # 0-based index of the lower median
         self._inv_median_mean = np.array(
             [math.nan] + [1.0 / _order_statistic_mean(m, (m + 1) // 2) for m in range(1, w + 1)]
         )
@@ -206,12 +204,8 @@ class BackgroundEstimator:
         full = np.minimum(i + h, self.n_bins - 1) - np.maximum(i - h, 0) + 1
         # Tables for the common case of a ping whose samples are all usable.
         self._n_used_full = np.ascontiguousarray(np.broadcast_to(full, (self.n_beams, self.n_bins)))
-        # The lower median's 0-based rank among a full-ping window's sorted samples.
-        rank_full = self._rank[self._n_used_full]
         self._lower_rank_full = [
-            (r, rank_full == r)
-            for r in range(self.smoothing_half_width_bins)
-            if (rank_full == r).any()
+            (r, where) for r, where in _lower_ranks(self._n_used_full, w) if where.any()
         ]
         self._inv_median_mean_full = self._inv_median_mean[self._n_used_full]
         self._inv_kappa_full = self._inv_kappa[self._n_used_full]
@@ -391,9 +385,7 @@ class BackgroundEstimator:
             np.cumsum(np.isfinite(flat), out=csum[1:])
             count = csum[w : w + size] - csum[:size]
             n_used = count.reshape(self._pad.shape)[:, :n]
-            # The lower median of k samples has rank max((k + 1) // 2 - 1, 0), which is at
-            # most r exactly when k <= 2 r + 2: assigned from the highest rank down.
-            lower = [(r, n_used <= 2 * r + 2) for r in range(w // 2 - 1, -1, -1)]
+            lower = _lower_ranks(n_used, w)
             scale = np.take(self._inv_median_mean, n_used)
         for r, where in lower:  # windows with fewer usable samples take a lower rank
             np.copyto(med, stats[r], where=where)
@@ -425,6 +417,16 @@ class BackgroundEstimator:
                 f"got {ex.dtype} {ex.shape}"
             )
         return ex
+
+
+def _lower_ranks(n_used: IntArray, w: int) -> list[tuple[int, BoolArray]]:
+    """The windows whose lower median has a rank below the full window's ``w // 2``.
+
+    The lower median of ``k`` samples has the 0-based rank ``max((k + 1) // 2 - 1, 0)``,
+    which is at most ``r`` exactly when ``k <= 2 r + 2``: ``(r, n_used <= 2 r + 2)`` from
+    the highest such rank down, so that assigning them in order leaves each cell its own.
+    """
+    return [(r, n_used <= 2 * r + 2) for r in range(w // 2 - 1, -1, -1)]
 
 
 def _lowest_order_statistics(rows: list[FloatArray]) -> list[FloatArray]:

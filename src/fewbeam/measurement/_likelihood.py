@@ -216,7 +216,9 @@ def log_likelihood_ratio(
         saturated = np.zeros(z.shape, dtype=np.bool_)
     else:
         saturated = valid & (z >= model.saturation_db)
-    llr = llr_values(z, mu0, model, delta, valid, saturated)
+    llr = llr_values(
+        z, mu0, model, delta, valid, None if model.saturation_db is None else saturated
+    )
     for a in (llr, valid, missing, saturated, out_of_range, no_background):
         _readonly(a)
     return MeasurementResult(llr, valid, missing, saturated, out_of_range, no_background)
@@ -228,7 +230,7 @@ def llr_values(
     model: MeasurementModel,
     delta: float | FloatArray,
     valid: BoolArray | None,
-    saturated: BoolArray,
+    saturated: BoolArray | None,
 ) -> FloatArray:
     """The LLR of :func:`log_likelihood_ratio` from arguments already checked (a new array).
 
@@ -236,8 +238,8 @@ def llr_values(
     ``delta`` is a scalar or broadcasts to them (dB); ``valid`` marks the samples to
     score (the others get 0), ``None`` when every sample is valid (finite and within the
     model's bounds, with a finite ``mu0``); ``saturated`` marks the valid samples at or
-    above ``model.saturation_db``. For callers that screen their data themselves, every
-    ping.
+    above ``model.saturation_db`` (``None`` when the model has no saturation). For callers
+    that screen their data themselves, every ping.
     """
     z_eff = z if model.saturation_db is None else np.minimum(z, model.saturation_db)
     with np.errstate(invalid="ignore"):  # NaN and inf - inf where the sample is not valid
@@ -254,13 +256,13 @@ def llr_values(
         d *= _LN10_OVER_10
         llr = np.exp(d, out=d)
         llr *= gain
-        llr -= np.where(saturated, 0.0, log_r) if model.saturation_db is not None else log_r
+        llr -= log_r if saturated is None else np.where(saturated, 0.0, log_r)
     else:
         sigma = model.lognormal_sigma_db
         u0 = (d - model.lognormal_mean_offset_db) / sigma
         dd = np.broadcast_to(np.asarray(delta) / sigma, z.shape)
         llr = dd * (u0 - 0.5 * dd)
-        if np.any(saturated):
+        if saturated is not None and np.any(saturated):
             us, ds = u0[saturated], dd[saturated]
             llr[saturated] = log_ndtr(ds - us) - log_ndtr(-us)
     np.clip(llr, -model.max_abs_llr, model.max_abs_llr, out=llr)

@@ -101,10 +101,7 @@ def _linear_overlaps(edges: FArray) -> tuple[float, FArray, FArray, FArray]:
     zero, so these slopes give it exactly (to rounding).
     """
     diffs = np.abs(edges[:, None] - edges[None, :])
-    nonzero = diffs[diffs > 1e-12]
-    limit = float(nonzero.min()) if nonzero.size else math.inf
-    if not math.isfinite(limit):
-        return 0.0, np.zeros((0, 0)), np.zeros((0, 0)), np.zeros((0, 0))
+    limit = float(diffs[diffs > 1e-12].min())  # a grid has at least two distinct edges
     h = 0.5 * limit
     w = sector_overlaps(edges, [0.0, h, -h], "angle")
     return limit, w[0], (w[1] - w[0]) / h, (w[0] - w[2]) / h
