@@ -25,6 +25,7 @@ from fewbeam.io._geometry_from_bag import geometry_from_directions, match_geomet
 from fewbeam.io._mcap_scan import McapChannel, McapMessage, McapScanError, McapSchema, scan_mcap
 from fewbeam.io._rosmsgs import DECISION_TYPE, IMAGE_TYPE, ODOM_TYPE, typestore
 from fewbeam.io._runlog import (
+    NAV_FIELDS,
     NO_ACTION,
     Avoidance,
     Environment,
@@ -36,6 +37,10 @@ from fewbeam.io._runlog import (
 from fewbeam.sonar import Beam, SonarGeometry
 
 __all__ = ["BagReadError", "import_bag"]
+
+#: The navigation fields an Odometry message carries (all but the altitude), in the order
+#: of :data:`~fewbeam.io._runlog.NAV_FIELDS` and of ``_decode_odometry``'s values.
+_ODOMETRY_FIELDS = tuple(f for f in NAV_FIELDS if f != "altitude_m")
 
 Layout = Literal["range-major", "beam-major"]
 
@@ -553,21 +558,9 @@ def _assemble(
 
     nav_sorted = sorted(col.nav, key=lambda x: x[0])
     nav_t = (np.array([n for n, _ in nav_sorted], dtype=np.int64) - off) / 1e9
-    cols = np.array([v for _, v in nav_sorted], dtype=np.float64).reshape(len(nav_sorted), 11)
-    nav_names = (
-        "north_m",
-        "east_m",
-        "depth_m",
-        "roll_rad",
-        "pitch_rad",
-        "heading_rad",
-        "speed_mps",
-        "sway_mps",
-        "heave_mps",
-        "yaw_rate_rps",
-        "pitch_rate_rps",
-    )
-    navigation = Navigation(nav_t, **{n: cols[:, k] for k, n in enumerate(nav_names)})
+    n_fields = len(_ODOMETRY_FIELDS)
+    cols = np.array([v for _, v in nav_sorted], dtype=np.float64).reshape(len(nav_sorted), n_fields)
+    navigation = Navigation(nav_t, **{n: cols[:, k] for k, n in enumerate(_ODOMETRY_FIELDS)})
 
     avoidance = _avoidance(col, t_ping, fb, geom, off) if col.decisions else None
     env = None

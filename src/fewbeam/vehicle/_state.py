@@ -16,6 +16,7 @@ import numpy.typing as npt
 
 from fewbeam.errors import ConfigError, InputError
 from fewbeam.navigation import NavState
+from fewbeam.world._checks import finite_float, vector3
 
 __all__ = ["Setpoints", "Vehicle", "VehicleState", "wrap_angle_rad"]
 
@@ -31,30 +32,6 @@ def wrap_angle_rad(angle_rad: float) -> float:
     -1.570796
     """
     return (angle_rad + math.pi) % (2.0 * math.pi) - math.pi
-
-
-def _real(value: object, name: str, where: str) -> float:
-    if isinstance(value, bool) or not isinstance(value, int | float | np.integer | np.floating):
-        raise InputError(f"{where}: {name} must be a real number, got {type(value).__name__}")
-    out = float(value)
-    if not math.isfinite(out):
-        raise InputError(f"{where}: {name} must be finite, got {out!r}")
-    return out
-
-
-def _vec3(value: object, name: str, where: str) -> FloatArray:
-    try:
-        arr = np.array(value, dtype=np.float64)
-    except (TypeError, ValueError):
-        raise InputError(
-            f"{where}: {name} must be a numeric array of shape (3,), got {value!r}"
-        ) from None
-    if arr.shape != (3,):
-        raise InputError(f"{where}: {name} must have shape (3,), got shape {arr.shape}")
-    if not np.all(np.isfinite(arr)):
-        raise InputError(f"{where}: {name} must be finite, got {arr.tolist()}")
-    arr.flags.writeable = False
-    return arr
 
 
 def check_dt_s(dt_s: object) -> float:
@@ -119,9 +96,9 @@ class VehicleState:
 
     def __post_init__(self) -> None:
         where = "VehicleState"
-        object.__setattr__(self, "t_s", _real(self.t_s, "t_s", where))
+        object.__setattr__(self, "t_s", finite_float(self.t_s, "t_s", where))
         for name in ("position_ned_m", "euler_rad", "velocity_body_mps", "rates_body_rps"):
-            object.__setattr__(self, name, _vec3(getattr(self, name), name, where))
+            object.__setattr__(self, name, vector3(getattr(self, name), name, where))
 
     @classmethod
     def initial(
@@ -260,14 +237,16 @@ class Setpoints:
 
     def __post_init__(self) -> None:
         where = "Setpoints"
-        object.__setattr__(self, "heading_rad", _real(self.heading_rad, "heading_rad", where))
-        object.__setattr__(self, "depth_m", _real(self.depth_m, "depth_m", where))
-        speed = _real(self.speed_mps, "speed_mps", where)
+        object.__setattr__(
+            self, "heading_rad", finite_float(self.heading_rad, "heading_rad", where)
+        )
+        object.__setattr__(self, "depth_m", finite_float(self.depth_m, "depth_m", where))
+        speed = finite_float(self.speed_mps, "speed_mps", where)
         if speed < 0.0:
             raise InputError(f"{where}: speed_mps must be >= 0, got {speed!r}")
         object.__setattr__(self, "speed_mps", speed)
         if self.pitch_rad is not None:
-            pitch = _real(self.pitch_rad, "pitch_rad", where)
+            pitch = finite_float(self.pitch_rad, "pitch_rad", where)
             if abs(pitch) >= math.pi / 2.0:
                 raise InputError(f"{where}: pitch_rad must lie in (-pi/2, pi/2), got {pitch!r}")
             object.__setattr__(self, "pitch_rad", pitch)

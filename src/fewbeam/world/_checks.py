@@ -36,7 +36,9 @@ def vector3(value: object, name: str, where: str) -> FloatArray:
     try:
         arr = np.array(value, dtype=np.float64)
     except (TypeError, ValueError):
-        raise InputError(f"{where}: {name} must be 3 real numbers, got {value!r}") from None
+        raise InputError(
+            f"{where}: {name} must be a numeric array of shape (3,), got {value!r}"
+        ) from None
     if arr.shape != (3,):
         raise InputError(f"{where}: {name} must have shape (3,), got shape {arr.shape}")
     if not np.all(np.isfinite(arr)):
