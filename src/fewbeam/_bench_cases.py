@@ -25,10 +25,15 @@ from fewbeam._bench_oracles import (
     propagate_oracle,
 )
 from fewbeam.avoider import Avoider, AvoiderConfig, Waypoint
-from fewbeam.decision import DecisionMaker, DecisionResult
+from fewbeam.decision import DecisionMaker, DecisionResult, HelmPlan
 from fewbeam.errors import FewbeamError
 from fewbeam.map import PolarMap
-from fewbeam.measurement import BackgroundEstimator, log_likelihood_ratio
+from fewbeam.measurement import (
+    BackgroundEstimator,
+    CrossBeamAttribution,
+    dilated_background_db,
+    log_likelihood_ratio,
+)
 from fewbeam.motion import Propagator, motion_distribution_from_nav
 from fewbeam.navigation import NavState
 from fewbeam.sonar import Ping, SonarGeometry
@@ -244,6 +249,11 @@ class _Parts:
             min_level_db=cfg.measurement.min_level_db,
             max_level_db=cfg.measurement.max_level_db,
         )
+        self.attribution = (
+            CrossBeamAttribution(geometry, min_excess_db=cfg.measurement.attribution_min_excess_db)
+            if cfg.measurement.attribution == "joint" and geometry.n_beams > 1
+            else None
+        )
         self.last_t: float | None = None
 
     def reset(self) -> None:
@@ -264,10 +274,18 @@ class _Parts:
     def update(self, ping: Ping) -> None:
         exclude = None
         if self.background.ready:
-            res = log_likelihood_ratio(
-                ping.level_db, self.background.background_db, self.cfg.measurement
+            m = self.cfg.measurement
+            bg = dilated_background_db(
+                self.background.background_db, self.cfg.background_dilation_bins
             )
-            self.map.add_beam_log_likelihood_ratio(res.llr, res.valid)
+            res = log_likelihood_ratio(ping.level_db, bg, m)
+            evidence = res.llr
+            if self.attribution is not None:
+                sat = res.saturated if m.saturation_db is not None else None
+                evidence = self.attribution.evidence(
+                    ping.level_db, bg, m, m.sensitivity_db, res.valid, sat, res.llr
+                )
+            self.map.add_beam_log_likelihood_ratio(evidence, res.valid)
             exclude = res.llr > 5.0
         self.background.update(ping.level_db, ping.t_s, exclude=exclude)
 
@@ -275,7 +293,11 @@ class _Parts:
         """The decision on the map as it stands, toward :data:`WAYPOINT`."""
         probs = tuple(g.probability() for g in self.map.grids)
         speed = min(max(float(nav.speed_mps or 0.0), 0.0), self.cfg.decision.max_speed_mps)
-        return self.decider.choose(probs, speed, (WAYPOINT.heading_rad, 0.0))
+        plan = None
+        if self.cfg.decision.a0 == "helm_plan":
+            # Without a track the helm's plan is the turn towards the waypoint.
+            plan = HelmPlan(WAYPOINT.heading_rad, 0.0, math.inf, 0.0)
+        return self.decider.choose(probs, speed, (WAYPOINT.heading_rad, 0.0), plan=plan)
 
     def decide(self, nav: NavState) -> bool:
         return self.choose(nav).takeover

@@ -22,10 +22,15 @@ import numpy as np
 import numpy.typing as npt
 
 from fewbeam._health import Health, HealthFlag
-from fewbeam.decision import DecisionConfig, DecisionMaker, DecisionResult
+from fewbeam.decision import DecisionConfig, DecisionMaker, DecisionResult, HelmPlan
 from fewbeam.errors import ConfigError, FewbeamError
 from fewbeam.map import PolarMap
-from fewbeam.measurement import BackgroundEstimator, MeasurementModel
+from fewbeam.measurement import (
+    BackgroundEstimator,
+    CrossBeamAttribution,
+    MeasurementModel,
+    dilated_background_db,
+)
 from fewbeam.measurement._adaptive import AdaptiveSensitivity
 from fewbeam.measurement._likelihood import llr_values
 from fewbeam.motion import (
@@ -57,10 +62,29 @@ class Waypoint:
     pitch_rad
         Elevation of the line to the waypoint, positive up (0 for a waypoint at the
         vehicle's depth).
+    track_heading_rad
+        Heading of the mission line the helm's guidance follows (clockwise from north),
+        or ``None`` when the helm steers straight at the waypoint.
+    cross_track_m
+        Signed distance of the vehicle from that line (m, positive to starboard of it).
+    lookahead_m
+        Look-ahead distance of the helm's line-of-sight guidance (m), ``None`` for the
+        avoider's default (10 m).
+    depth_error_m
+        Depth of the mission line minus the vehicle's depth (m, positive: the helm will
+        dive), ``None`` when unknown.
+
+    With the track (``track_heading_rad``) the avoider scores ``a⁰`` as the helm's own way
+    back to its line (``DecisionConfig.a0 = "helm_plan"``); without it, as the turn
+    towards ``heading_rad``.
     """
 
     heading_rad: float
     pitch_rad: float = 0.0
+    track_heading_rad: float | None = None
+    cross_track_m: float = 0.0
+    lookahead_m: float | None = None
+    depth_error_m: float | None = None
 
 
 def _finite_real(value: object) -> bool:
@@ -119,7 +143,10 @@ class AvoiderConfig:
         ``noise_rejection_db`` above the background (broadband noise, not an echo, which
         sits at a few ranges and does not move the median); a smaller but significant
         raise (beyond 2.5 standard errors of the median) is subtracted from that
-        beam-ping, so that it adds no evidence while an echo still stands out.
+        beam-ping, so that it adds no evidence while an echo still stands out. On by
+        default: boat noise was the field trial's main source of false alarms (on the
+        ``claytor`` replay at 7 dB it removes every false takeover, 0.44 → 0 s per minute,
+        with the same first detection; ``docs/replay.md``); off in :meth:`paper`.
     noise_rejection_db
         Threshold of the boat-noise test (dB).
     adaptive_sensitivity
@@ -132,6 +159,15 @@ class AvoiderConfig:
         background.
     blind_after_s
         No usable ping for this long sets the ``BLIND`` health flag.
+    background_dilation_bins
+        Next to a step of more than 3 dB in range, the estimated background the
+        likelihood reads is the largest estimate within this many bins
+        (:func:`~fewbeam.measurement.dilated_background_db`; 0: off). The boundaries' returns rise by
+        10 dB and more within a bin where a beam's sidelobe meets the surface or the
+        bottom at normal incidence, and the vehicle's depth jitter of a few centimetres
+        moves that step by a bin from ping to ping; the estimate, a median over seconds,
+        sits between the two levels, and the bins at the step would read the lit ping as
+        an echo 4 to 10 dB above the background, ping after ping. Default 1.
 
     Raises
     ------
@@ -157,11 +193,12 @@ class AvoiderConfig:
     aging_time_constant_s: float = 5.0
     gap_pings: float = 3.0
     dead_beam_pings: int = 20
-    boat_noise_rejection: bool = False
+    boat_noise_rejection: bool = True
     noise_rejection_db: float = 3.0
     blind_after_s: float = 1.0
     adaptive_sensitivity: bool = False
     adaptive_target_rate: float = 5e-3
+    background_dilation_bins: int = 1
 
     def __post_init__(self) -> None:
         if self.representation not in ("2x2d", "3d"):
@@ -205,6 +242,9 @@ class AvoiderConfig:
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, int) or v < 1:
                 raise ConfigError(f"must be an integer >= 1, got {v!r}", key=name)
+        v = self.background_dilation_bins
+        if isinstance(v, bool) or not isinstance(v, int) or v < 0:
+            raise ConfigError(f"must be an integer >= 0, got {v!r}", key="background_dilation_bins")
         if not isinstance(self.boat_noise_rejection, bool):
             raise ConfigError("must be true or false", key="boat_noise_rejection")
         if not isinstance(self.adaptive_sensitivity, bool):
@@ -214,6 +254,33 @@ class AvoiderConfig:
             raise ConfigError(
                 f"must be a probability in (0, 0.5), got {rate!r}", key="adaptive_target_rate"
             )
+
+    @classmethod
+    def paper(cls, **changes: object) -> AvoiderConfig:
+        """The paper's avoider: per-beam evidence, ``a⁰`` = hold heading, memoryless choice.
+
+        Per-beam evidence (``measurement.attribution = "per_beam"``), ``a⁰`` = hold the
+        heading (``decision.a0 = "hold_heading"``), no side commitment, no hold and the
+        release at the takeover tolerance (``hold_min_decisions = 0``,
+        ``release_factor = 1``) and no boat-noise rejection: fewbeam's behaviour before the
+        avoidance work of issue 12.
+
+        Keyword arguments are dotted changes as for :meth:`replace`.
+
+        >>> cfg = AvoiderConfig.paper()
+        >>> cfg.measurement.attribution, cfg.decision.a0, cfg.decision.commit_side
+        ('per_beam', 'hold_heading', False)
+        """
+        paper: dict[str, object] = {
+            "measurement.attribution": "per_beam",
+            "decision.a0": "hold_heading",
+            "decision.commit_side": False,
+            "decision.hold_min_decisions": 0,
+            "decision.release_factor": 1.0,
+            "boat_noise_rejection": False,
+        }
+        paper.update(changes)
+        return cls().replace(**paper)
 
     def replace(self, **changes: object) -> AvoiderConfig:
         """A copy with some fields changed; dotted names reach into the parts.
@@ -276,6 +343,12 @@ class Decision:
         Per action name.
     health
         What was wrong with the inputs and how it was handled.
+    plan_collision_probability
+        ``P(collision | a⁰)``: the helm's own plan when the decision scores it
+        (``decision.a0 = "helm_plan"`` and a waypoint), else ``straight``'s. The takeover
+        and the release are judged on it.
+    side_reversals
+        Reversals of the committed side since the avoider took control.
     """
 
     t_s: float
@@ -285,6 +358,8 @@ class Decision:
     collision_probability: Mapping[str, float]
     expected_loss: Mapping[str, float]
     health: Health
+    plan_collision_probability: float = 0.0
+    side_reversals: int = 0
 
 
 class Avoider:
@@ -341,6 +416,11 @@ class Avoider:
             min_pings=cfg.background_min_pings,
             min_level_db=cfg.measurement.min_level_db,
             max_level_db=cfg.measurement.max_level_db,
+        )
+        self._attribution = (
+            CrossBeamAttribution(geometry, min_excess_db=cfg.measurement.attribution_min_excess_db)
+            if cfg.measurement.attribution == "joint" and geometry.n_beams > 1
+            else None
         )
         self._adaptive = AdaptiveSensitivity(
             geometry.n_beams,
@@ -750,7 +830,10 @@ class _Step:
         if not av._background.ready:
             return None
         self.background_complete = av._background.complete
-        return av._background.background_db_view()
+        bg = av._background.background_db_view()
+        if cfg.background_dilation_bins:
+            return dilated_background_db(bg, cfg.background_dilation_bins)
+        return bg
 
     def _update(self, levels: FloatArray, t: float) -> None:
         av, cfg = self.av, self.cfg
@@ -780,11 +863,17 @@ class _Step:
             llr = llr_values(levels, bg, model, sens, valid, saturated)
             if cfg.adaptive_sensitivity:
                 av._adaptive.update(levels, bg, t)
+            evidence = llr
+            if av._attribution is not None:
+                # Leakage of a bright echo into the other beams is explained by the
+                # patterns: it is no evidence for their sectors.
+                evidence = av._attribution.evidence(levels, bg, model, sens, valid, saturated, llr)
             # Zero where not valid: adding it changes nothing, so no mask is needed.
-            av._map.add_beam_log_likelihood_ratio(llr, check=False)
+            av._map.add_beam_log_likelihood_ratio(evidence, check=False)
             # Do not learn as background what the ping itself says is an obstacle. Only
             # strong evidence is left out (an H0 sample passes 5 nats with probability
-            # about 2.5e-4 at 7 dB), so the estimate is not biased low.
+            # about 2.5e-4 at 7 dB), so the estimate is not biased low. The per-beam
+            # evidence decides: leakage is not background either.
             exclude = llr > _EXCLUDE_LLR
         learn = levels if self.background_levels is None else self.background_levels
         av._background.update(learn, t, exclude=exclude, check=False)
@@ -794,10 +883,12 @@ class _Step:
         idle_s = av._idle_pings * av.geometry.ping_interval_s  # pings without a usable time
         if av._last_good_ping_t is None or t - av._last_good_ping_t + idle_s > cfg.blind_after_s:
             self.flag(HealthFlag.BLIND, "no usable ping recently: deciding on the aged map")
+        relative = self._relative_waypoint()
         result: DecisionResult = av._decider.choose(
             tuple(grid.probability(copy=False) for grid in av._map.grids),
             self.speed,
-            self._relative_waypoint(),
+            relative,
+            plan=self._helm_plan(relative),
             check=False,
         )
         decision = Decision(
@@ -816,8 +907,45 @@ class _Step:
                 self.dead,
                 self.noisy,
             ),
+            plan_collision_probability=result.plan_collision_probability,
+            side_reversals=result.side_reversals,
         )
         return decision
+
+    def _helm_plan(self, relative: tuple[float, float] | None) -> HelmPlan | None:
+        """The helm's plan relative to the vehicle, from a usable waypoint (else ``None``).
+
+        With the mission line (``Waypoint.track_heading_rad``): line-of-sight guidance
+        back to it; without: the turn towards the waypoint. A malformed track is flagged
+        and the plain waypoint is used.
+        """
+        if relative is None or self.cfg.decision.a0 != "helm_plan":
+            return None
+        wp, nav = self.waypoint, self.nav
+        if not (isinstance(wp, Waypoint) and isinstance(nav, NavState)) or nav.heading_rad is None:
+            return None  # _relative_waypoint returned None already; kept for the types
+        dyaw, dpitch = relative
+        track = wp.track_heading_rad
+        if track is None:
+            return HelmPlan(dyaw, 0.0, math.inf, dpitch)
+        lookahead = 10.0 if wp.lookahead_m is None else wp.lookahead_m
+        if not (
+            _finite_real(track)
+            and _finite_real(wp.cross_track_m)
+            and _finite_real(lookahead)
+            and lookahead > 0
+        ):
+            self.flag(
+                HealthFlag.WAYPOINT_UNUSABLE,
+                "waypoint track ignored (needs a finite heading, cross-track and look-ahead > 0)",
+            )
+            return HelmPlan(dyaw, 0.0, math.inf, dpitch)
+        two_pi = 2 * math.pi
+        rel = (track % two_pi - nav.heading_rad % two_pi + math.pi) % two_pi - math.pi
+        # Far from the line the cross-track is capped (the guidance heads for it at about
+        # 90 deg from the line anyway); the plan's cache stays bounded.
+        cross = max(-4.0 * lookahead, min(4.0 * lookahead, float(wp.cross_track_m)))
+        return HelmPlan(rel, cross, float(lookahead), dpitch)
 
     def _relative_waypoint(self) -> tuple[float, float] | None:
         wp, nav = self.waypoint, self.nav

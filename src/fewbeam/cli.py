@@ -52,6 +52,8 @@ ENTRY_POINTS: dict[str, tuple[str, str]] = {
     "campaign": ("fewbeam.campaign", "run_campaign"),
     "load_campaign": ("fewbeam.campaign", "load_campaign"),
     "bench": ("fewbeam.bench", "run_benchmarks"),
+    "fit_trajectories": ("fewbeam.io", "fit_trajectory_log"),
+    "trajectory_toml": ("fewbeam.io", "trajectory_model_toml"),
 }
 
 
@@ -375,6 +377,29 @@ def cmd_validate(file: Path) -> int:
     return EXIT_OK
 
 
+def cmd_fit_trajectories(log: Path, out: Path | None, min_duration_s: float = 2.0) -> int:
+    """Fit the decision's trajectory model to a run log; print it as a scenario table."""
+    from fewbeam._files import write_text_atomic
+
+    _existing(log, "run log")
+    if not (min_duration_s > 0.0 and min_duration_s < float("inf")):
+        raise InputError(f"--min-duration: expected a number of seconds > 0 (got {min_duration_s})")
+    fit_log = _entry("fit_trajectories", "fit-trajectories")
+    to_toml = _entry("trajectory_toml", "fit-trajectories")
+    fit = fit_log(log, min_duration_s=min_duration_s)
+    title = (
+        f"fewbeam fit-trajectories {log.name}: {fit.n_turns} turn(s) {fit.turn_s:.1f} s, "
+        f"{fit.n_climbs} climb(s) {fit.climb_s:.1f} s, {fit.n_holds} straight hold(s)"
+    )
+    text = to_toml(fit.model, fit.notes, title=title)
+    console = _stdout()
+    console.print(text, markup=False, emoji=False, end="")
+    if out is not None:
+        written = write_text_atomic(out, text)
+        _stderr().print(f"wrote {written}")
+    return EXIT_OK
+
+
 # ------------------------------------------------------------------------------- parser
 app = typer.Typer(
     name="fewbeam",
@@ -544,6 +569,21 @@ def _bench(
 def _validate(file: Annotated[Path, typer.Argument(help="A scenario or campaign file.")]) -> None:
     """Check a scenario or campaign file and report."""
     _finish("validate", lambda: cmd_validate(file))
+
+
+@app.command("fit-trajectories")
+def _fit_trajectories(
+    log: Annotated[Path, typer.Argument(help="A run log (.nc).")],
+    out: Annotated[
+        Path | None, typer.Option("--out", help="Also write the TOML table to this file.")
+    ] = None,
+    min_duration: Annotated[
+        float,
+        typer.Option("--min-duration", help="Shortest held action to fit from (s)."),
+    ] = 2.0,
+) -> None:
+    """Fit the avoider's trajectory model to the manoeuvres held in a run log."""
+    _finish("fit-trajectories", lambda: cmd_fit_trajectories(log, out, min_duration))
 
 
 def main(argv: Sequence[str] | None = None) -> int:

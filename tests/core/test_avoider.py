@@ -117,10 +117,16 @@ def test_raising_c1_makes_it_turn_earlier() -> None:
 
 
 def test_raising_c_favours_the_waypoint_side() -> None:
-    """With an echo ahead and the waypoint to starboard, a higher c turns toward it."""
+    """With an echo ahead and the waypoint to starboard, a higher c turns toward it.
+
+    ``a⁰`` is the held heading here: the helm's own plan would be the turn towards the
+    waypoint, which clears the echo by itself and leaves the cost trade-off untested.
+    """
 
     def actions(c: float) -> list[str]:
-        cfg = AvoiderConfig().replace(**{"decision.waypoint_cost_c": c})
+        cfg = AvoiderConfig().replace(
+            **{"decision.waypoint_cost_c": c, "decision.a0": "hold_heading"}
+        )
         wp = Waypoint(math.radians(60.0))
         track = _approach(Avoider(GEOMETRY, cfg), ["C"], waypoint=wp)
         return [d.action for _, d in track if d.takeover]

@@ -36,7 +36,8 @@ def _with_holes(ping: Ping, i: int, rng: np.random.Generator) -> Ping:
 def test_step_matches_the_checked_parts(representation: str, holes: bool) -> None:
     # The bench's scripted sequence: a new velocity every ping, an echo 20 dB over the
     # background closing in the centre beam from 45 m after 50 pings.
-    cfg = AvoiderConfig(representation=representation)  # type: ignore[arg-type]
+    # The bench's pipeline screens nothing: boat-noise rejection (a screening) is off.
+    cfg = AvoiderConfig(representation=representation, boat_noise_rejection=False)  # type: ignore[arg-type]
     seq = StepSequence.make(G, 260, seed=3)
     av, parts = Avoider(G, cfg), _Parts(G, cfg)
     rng = np.random.default_rng(4)

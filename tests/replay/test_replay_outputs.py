@@ -142,12 +142,14 @@ def test_replay_command_adds_the_beyond_the_paper_variants(tmp_path: Path) -> No
         "7 dB, boat_noise_rejection=true",
         "adaptive",
     ]
+    # The plain settings without rejection, the variants with it, the adaptive one as
+    # the recorded (here: default) settings.
     assert [e["boat_noise_rejection"] for e in summary["entries"][1:]] == [
         False,
         False,
         True,
         True,
-        False,
+        AvoiderConfig().boat_noise_rejection,
     ]
     assert summary["entries"][-1]["adaptive_sensitivity"] is True
 

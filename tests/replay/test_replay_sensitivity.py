@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 from replay_fixtures import NOISE_BEAMS, NOISE_PASSES, synthetic_log
 
+from fewbeam import AvoiderConfig
 from fewbeam.measurement._adaptive import sensitivity_for_rate
 from fewbeam.replay import ReplayResult, ReplaySetting, replay_log
 
@@ -23,7 +24,9 @@ SETTINGS = (
 
 @pytest.fixture(scope="module")
 def result() -> ReplayResult:
-    return replay_log(synthetic_log(seed=1), SETTINGS)
+    # The paper's post-processed study: its avoider (per-beam evidence, no boat-noise
+    # rejection unless a setting asks for it).
+    return replay_log(synthetic_log(seed=1), SETTINGS, base_config=AvoiderConfig.paper())
 
 
 def _m(result: ReplayResult, k: int, key: str) -> float:

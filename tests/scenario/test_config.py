@@ -430,12 +430,36 @@ def test_vehicle_helm_boat_avoider_defaults_equal_library_defaults() -> None:
         "actions",
     ):
         assert av[key] == getattr(dec, key), key
-    tr, model = _defaults(TrajectoriesConfig), TrajectoryModel()
-    for f in dataclasses.fields(TrajectoryModel):
-        key = _degree_key(f.name)
-        value = getattr(model, f.name)
-        expected = math.degrees(value) if key != f.name else value
-        assert tr[key] == pytest.approx(expected), key
+    # [avoider.trajectories]: every model field has a key, unset by default (derived from
+    # the vehicle, or the library default with source = "manual").
+    tr = _defaults(TrajectoriesConfig)
+    assert tr.pop("source") == "vehicle"
+    assert tr == {_degree_key(f.name): None for f in dataclasses.fields(TrajectoryModel)}
+
+
+def test_manual_trajectories_use_the_keys_given_and_library_defaults(tmp_path: Path) -> None:
+    path = write(tmp_path, MINIMAL)
+    sc = load_scenario(path, overrides={"avoider.trajectories.source": "manual"})
+    assert build_avoider_config(sc).decision.trajectory_model == TrajectoryModel()
+    sc = load_scenario(
+        path,
+        overrides={"avoider.trajectories": {"source": "manual", "turn_rate_deg_s": 4.0}},
+    )
+    model = build_avoider_config(sc).decision.trajectory_model
+    assert model == dataclasses.replace(TrajectoryModel(), turn_rate_rps=math.radians(4.0))
+
+
+def test_derived_trajectories_take_explicit_keys_over_derived_ones(tmp_path: Path) -> None:
+    path = write(tmp_path, MINIMAL)
+    derived = build_avoider_config(load_scenario(path)).decision.trajectory_model
+    assert math.degrees(derived.turn_rate_rps) == pytest.approx(5.95, abs=0.01)
+    sc = load_scenario(path, overrides={"avoider.trajectories.yaw_tau_s": 3.0})
+    model = build_avoider_config(sc).decision.trajectory_model
+    assert model == dataclasses.replace(derived, yaw_tau_s=3.0)
+    # A key the derived model rejects in combination is reported with file and table.
+    sc = load_scenario(path, overrides={"avoider.trajectories.min_control_speed_mps": 0.6})
+    with pytest.raises(ConfigError, match=r"s\.toml.*avoider\.trajectories.*full_control"):
+        build_avoider_config(sc)
 
 
 def test_scenario_model_rejects_direct_misuse() -> None:

@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 import pytest
+from scipy.stats import theilslopes
 
 from fewbeam import Ping
 from fewbeam.acoustics import piston_beam_pattern, sphere_target_strength_db, transmission_loss_db
@@ -89,7 +90,9 @@ def test_straight_approach_draws_a_diagonal_line_in_the_centre_beam() -> None:
         q = world.targets[0].closest_point(pose.position_ned_m, float(t))
         truth.append(float(np.linalg.norm(q - pose.position_ned_m)))
     peaks_a, truth_a = np.array(peaks), np.array(truth)
-    slope = np.polyfit(times, peaks_a, 1)[0]
+    # Theil-Sen: the few pings where the near-range volume reverberation outshines the echo
+    # (bounded below) would swing a least-squares slope by 10 % or more, whatever the seed.
+    slope = theilslopes(peaks_a, times).slope
     assert slope == pytest.approx(-speed, rel=0.03)
     near = np.abs(peaks_a - truth_a) <= 2 * GEOMETRY.bin_length_m
     assert near.mean() > 0.95

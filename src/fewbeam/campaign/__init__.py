@@ -5,7 +5,9 @@ draws) and the number of encounters per cell. :func:`run_campaign` runs every ru
 the closed loop — serially, on a local ``dask.distributed`` cluster, or on any Dask
 scheduler — writes each finished run's row to Parquet at once, and, when all runs are done,
 writes ``summary.json``, figures and ``report.md``. Running it again does only the missing
-runs. See ``docs/campaigns.md``.
+runs. Every run also says whether its obstacle was avoidable at all (:func:`avoidability`),
+and the summary's ``safety`` block compares avoiders on those runs against the targets
+(:func:`safety_summary`). See ``docs/campaigns.md``.
 
 Examples
 --------
@@ -16,7 +18,13 @@ Examples
 """
 
 from fewbeam.campaign._analysis import layout_order, summarise, wilson_interval, write_analysis
-from fewbeam.campaign._config import FACTORS, Campaign
+from fewbeam.campaign._avoidability import (
+    Avoidability,
+    TurnResponse,
+    avoidability,
+    vehicle_turn_response,
+)
+from fewbeam.campaign._config import AVOIDER_KINDS, FACTORS, TARGET_KINDS, Campaign
 from fewbeam.campaign._execute import CampaignProgress, CampaignResult, run_campaign, run_one
 from fewbeam.campaign._load import (
     campaign_fingerprint,
@@ -31,20 +39,30 @@ from fewbeam.campaign._plan import (
     PassiveHelm,
     RunSpec,
     build_setup,
+    cell_first_index,
     cell_values,
+    n_obstacle_targets,
+    obstacle_tables,
     parse_run_id,
     run_id,
+    run_indices,
+    run_location,
     run_spec,
     scenario_table,
     straight_path_clearance_m,
 )
 from fewbeam.campaign._progress import rich_progress
 from fewbeam.campaign._run import RunFunction, closed_loop_run, execute_run
+from fewbeam.campaign._safety import TARGETS, safety_summary
 from fewbeam.campaign._store import SCHEMA, read_results
 
 __all__ = [
+    "AVOIDER_KINDS",
     "FACTORS",
     "SCHEMA",
+    "TARGETS",
+    "TARGET_KINDS",
+    "Avoidability",
     "Campaign",
     "CampaignProgress",
     "CampaignResult",
@@ -52,27 +70,36 @@ __all__ = [
     "PassiveHelm",
     "RunFunction",
     "RunSpec",
+    "TurnResponse",
+    "avoidability",
     "build_setup",
     "campaign_fingerprint",
     "campaign_from_dict",
     "campaign_to_dict",
+    "cell_first_index",
     "cell_values",
     "closed_loop_run",
     "execute_run",
     "layout_order",
     "list_campaigns",
     "load_campaign",
+    "n_obstacle_targets",
+    "obstacle_tables",
     "parse_run_id",
     "read_results",
     "rich_progress",
     "run_campaign",
     "run_id",
+    "run_indices",
+    "run_location",
     "run_one",
     "run_spec",
+    "safety_summary",
     "scenario_table",
     "shipped_campaign_names",
     "straight_path_clearance_m",
     "summarise",
+    "vehicle_turn_response",
     "wilson_interval",
     "write_analysis",
 ]

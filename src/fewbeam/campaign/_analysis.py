@@ -29,32 +29,10 @@ import pyarrow.compute as pc
 from fewbeam._files import write_json_atomic, write_text_atomic
 from fewbeam.campaign._config import Campaign
 from fewbeam.campaign._load import campaign_fingerprint
+from fewbeam.campaign._rates import wilson_interval
+from fewbeam.campaign._safety import safety_markdown, safety_summary
 
 __all__ = ["layout_order", "summarise", "wilson_interval", "write_analysis"]
-
-Z95 = 1.959963984540054
-
-
-def wilson_interval(successes: int, n: int, z: float = Z95) -> tuple[float, float]:
-    """Wilson score interval of a binomial proportion (``(nan, nan)`` when ``n = 0``).
-
-    Examples
-    --------
-    >>> lo, hi = wilson_interval(0, 200)
-    >>> lo, round(hi, 4)
-    (0.0, 0.0188)
-    >>> [round(x, 4) for x in wilson_interval(50, 100)]
-    [0.4038, 0.5962]
-    """
-    if n <= 0:
-        return (math.nan, math.nan)
-    p = successes / n
-    denom = 1.0 + z * z / n
-    centre = (p + z * z / (2 * n)) / denom
-    half = z / denom * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n))
-    lo = 0.0 if successes == 0 else max(0.0, centre - half)
-    hi = 1.0 if successes == n else min(1.0, centre + half)
-    return (lo, hi)
 
 
 def layout_order(layouts: Sequence[str]) -> list[str]:
@@ -158,8 +136,10 @@ def summarise(campaign: Campaign, table: pa.Table) -> dict[str, Any]:
 
     Keys: ``campaign``, ``fingerprint``, ``n_runs``, ``n_rows``, ``errors``, ``overall``,
     ``by_layout`` (layout → statistics), ``by_cell`` (one entry per cell with its grid
-    values) and ``tradeoff`` (per layout and sensitivity: collision rate and false-alarm
-    rate, the points of the trade-off curve). Statistics are those of every group: ``n``
+    values), ``tradeoff`` (per layout and sensitivity: collision rate and false-alarm
+    rate, the points of the trade-off curve) and ``safety`` (collision rates per avoider ×
+    vehicle × speed on avoidable runs and the targets:
+    :func:`fewbeam.campaign._safety.safety_summary`). Statistics are those of every group: ``n``
     ok runs, ``errors``, ``collision`` (count, rate, ``ci95`` Wilson), the same for obstacle
     collisions, for collisions among runs whose straight path would have hit, detection
     among those and its range quantiles (m), unnecessary manoeuvres among runs whose
@@ -208,6 +188,7 @@ def summarise(campaign: Campaign, table: pa.Table) -> dict[str, Any]:
         "by_layout": by_layout,
         "by_cell": by_cell,
         "tradeoff": tradeoff,
+        "safety": safety_summary(table, campaign.avoider.margin_m),
     }
 
 
@@ -252,7 +233,11 @@ def report_markdown(summary: dict[str, Any], figures: dict[str, str]) -> str:
             f"| {_fmt(s['path_deviation_mean_m'])} |"
         )
     lines.append("")
+    if summary.get("safety") is not None:
+        lines += safety_markdown(summary["safety"])
     captions = {
+        "collision_rate_by_avoider": "Collision rate on avoidable on-track runs per avoider, "
+        "vehicle and speed (Wilson 95 % intervals).",
         "collision_rate": "Collision rate per beam layout (Wilson 95 % intervals).",
         "detection_range": "First-takeover (detection) range of obstacles on the track.",
         "tradeoff": "Collision rate against false-alarm rate across sensitivities.",

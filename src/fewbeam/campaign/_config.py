@@ -3,8 +3,10 @@
 A campaign is a TOML file with five tables (every key, unit and default is in
 ``docs/campaigns.md``)::
 
-    [campaign]     name, master seed, encounters per cell, avoidance on/off
-    [base]         the encounter every run starts from: vehicle, speed, depth, lake, sonar
+    [campaign]     name, master seed, encounters per cell (and fewer for some values),
+                   avoidance on/off
+    [base]         the encounter every run starts from: avoider, vehicle, speed, depth,
+                   lake, sonar
     [avoider]      the avoider's settings (the scenario file's ``[avoider]`` table)
     [encounter]    where the obstacle, the clutter and the boats are put
     [factors]      what varies: ``[factors.grid]`` (lists, crossed into cells) and
@@ -26,17 +28,25 @@ from fewbeam.io._toml import ConfigTable
 from fewbeam.scenario._config import AvoiderSection
 
 __all__ = [
+    "AVOIDER_KINDS",
+    "COLUMN_KINDS",
     "FACTORS",
     "LAYOUT_PATTERN",
+    "TARGET_KINDS",
+    "AvoiderCounts",
     "BaseSection",
     "Campaign",
     "CampaignSection",
     "ChoiceDraw",
     "EncounterSection",
+    "EncountersPerValue",
     "FactorsSection",
     "GridFactors",
     "NumberDraw",
     "RandomFactors",
+    "SizeRanges",
+    "TargetKindCounts",
+    "VehicleCounts",
 ]
 
 
@@ -57,22 +67,89 @@ Fraction = Annotated[float, Field(ge=0.0, le=1.0)]
 NonNegative = Annotated[float, Field(ge=0.0, allow_inf_nan=False)]
 Positive = Annotated[float, Field(gt=0.0, allow_inf_nan=False)]
 Probability = Annotated[float, Field(gt=0.0, lt=1.0)]
-TargetKind = Literal["sphere", "cylinder", "box", "tethered_float"]
-Size = Annotated[float, Field(gt=0.0, le=20.0)]
+TargetKind = Literal["sphere", "cylinder", "box", "tethered_float", "piling", "piling_pair", "wall"]
+#: The obstacle kinds (``[encounter] target_kind``), in the order of ``docs/campaigns.md``.
+TARGET_KINDS: tuple[str, ...] = TargetKind.__args__  # type: ignore[attr-defined]
+#: Obstacles that stand from the bottom through the surface: no vertical offset, and no
+#: way over or under them.
+COLUMN_KINDS = ("piling", "piling_pair", "wall")
+VehicleKind = Literal["kinematic", "remus100"]
+#: Who flies the runs: ``default`` (fewbeam's avoider as configured), ``paper`` (the
+#: paper's choices: per-beam evidence, a⁰ = hold heading, no side commitment),
+#: ``threshold`` (the hand-written threshold avoider), ``none`` (the default avoider runs
+#: and is recorded, the helm ignores it).
+AvoiderKind = Literal["default", "paper", "threshold", "none"]
+AVOIDER_KINDS: tuple[str, ...] = AvoiderKind.__args__  # type: ignore[attr-defined]
+Size = Annotated[float, Field(gt=0.0, le=100.0)]
 Level = Annotated[float, Field(ge=-300.0, le=300.0, allow_inf_nan=False)]
 Interval = tuple[NonNegative, NonNegative]
+SizeRange = tuple[Size, Size]
+Count = Annotated[int, Field(ge=1, le=10_000_000)]
 
 T = TypeVar("T")
 
 
 # ------------------------------------------------------------------------ [campaign]
+class AvoiderCounts(_Table):
+    """Encounters of the cells holding each ``avoider`` value."""
+
+    default: Count | None = None
+    paper: Count | None = None
+    threshold: Count | None = None
+    none: Count | None = None
+
+
+class VehicleCounts(_Table):
+    """Encounters of the cells holding each ``vehicle`` value."""
+
+    kinematic: Count | None = None
+    remus100: Count | None = None
+
+
+class TargetKindCounts(_Table):
+    """Encounters of the cells holding each ``target_kind`` value."""
+
+    sphere: Count | None = None
+    cylinder: Count | None = None
+    box: Count | None = None
+    tethered_float: Count | None = None
+    piling: Count | None = None
+    piling_pair: Count | None = None
+    wall: Count | None = None
+
+
+class EncountersPerValue(_Table):
+    """``[campaign.encounters_per_value]``: fewer encounters for the cells of some values.
+
+    ``{ avoider = { paper = 60, none = 30 } }``: a cell whose ``avoider`` is ``paper``
+    runs encounters 0..59 only (the same first 60 encounters as the other cells, when
+    paired). A cell matching several entries takes the smallest count.
+    """
+
+    avoider: AvoiderCounts | None = None
+    vehicle: VehicleCounts | None = None
+    target_kind: TargetKindCounts | None = None
+
+    def counts(self) -> dict[str, dict[str, int]]:
+        """``factor -> value -> encounters`` of the entries that are set."""
+        out: dict[str, dict[str, int]] = {}
+        for name in type(self).model_fields:
+            table = getattr(self, name)
+            if table is not None:
+                values = {k: v for k, v in table.model_dump().items() if v is not None}
+                if values:
+                    out[name] = values
+        return out
+
+
 class CampaignSection(_Table):
     """``[campaign]``: name, seeds, size, and whether the avoider's commands are obeyed."""
 
     name: Annotated[str, Field(pattern=r"^[A-Za-z0-9][A-Za-z0-9_.\-]*$", max_length=64)]
     description: str = ""
     master_seed: Annotated[int, Field(ge=0, lt=2**63)] = 0
-    encounters_per_cell: Annotated[int, Field(ge=1, le=10_000_000)]
+    encounters_per_cell: Count
+    encounters_per_value: EncountersPerValue | None = None
     avoidance: bool = True
     paired_encounters: bool = True
 
@@ -81,7 +158,8 @@ class CampaignSection(_Table):
 class BaseSection(_Table):
     """``[base]``: the encounter every run starts from (factors override some keys)."""
 
-    vehicle: Literal["kinematic", "remus100"] = "kinematic"
+    avoider: AvoiderKind = "default"
+    vehicle: VehicleKind = "kinematic"
     speed_mps: Speed = 1.5
     depth_m: Positive = 10.0
     lake_depth_m: Annotated[float, Field(gt=0.0, le=11000.0)] = 30.0
@@ -114,6 +192,41 @@ class BaseSection(_Table):
 
 
 # ----------------------------------------------------------------------- [encounter]
+class SizeRanges(_Table):
+    """``[encounter.target_size_range_m]``: a size range per obstacle kind, drawn per run.
+
+    The size is uniform in ``[low, high]`` for a kind listed here (radius; for a
+    ``piling_pair`` each piling's radius; for a ``wall`` its length), else
+    ``target_size_m``.
+    """
+
+    sphere: SizeRange | None = None
+    cylinder: SizeRange | None = None
+    box: SizeRange | None = None
+    tethered_float: SizeRange | None = None
+    piling: SizeRange | None = None
+    piling_pair: SizeRange | None = None
+    wall: SizeRange | None = None
+
+    @model_validator(mode="after")
+    def _ordered(self) -> SizeRanges:
+        for name in type(self).model_fields:
+            pair = getattr(self, name)
+            if pair is not None and pair[1] < pair[0]:
+                raise ValueError(
+                    f"{name}: expected [low, high] with low <= high (got {list(pair)})"
+                )
+        return self
+
+    def ranges(self) -> dict[str, tuple[float, float]]:
+        """``kind -> (low, high)`` of the kinds listed."""
+        return {
+            k: (float(v[0]), float(v[1]))
+            for k in type(self).model_fields
+            if (v := getattr(self, k)) is not None
+        }
+
+
 class EncounterSection(_Table):
     """``[encounter]``: the obstacle ahead, the clutter, the boats.
 
@@ -132,6 +245,10 @@ class EncounterSection(_Table):
     target_kind: TargetKind = "sphere"
     target_size_m: Size = 0.5
     target_ts_db: Level | None = None
+    target_size_range_m: SizeRanges | None = None
+    wall_max_angle_deg: Annotated[float, Field(ge=0.0, le=60.0)] = 45.0
+    wall_free_end_fraction: tuple[Fraction, Fraction] = (0.05, 0.5)
+    pair_gap_fraction: tuple[Fraction, Fraction] = (0.25, 0.9)
     run_past_m: Positive = 10.0
     clutter_count: Annotated[int, Field(ge=0, le=200)] = 4
     clutter_radius_m: Size = 0.05
@@ -144,10 +261,21 @@ class EncounterSection(_Table):
 
     @model_validator(mode="after")
     def _intervals(self) -> EncounterSection:
-        for name in ("range_m", "miss_lateral_m", "miss_vertical_m"):
+        for name in (
+            "range_m",
+            "miss_lateral_m",
+            "miss_vertical_m",
+            "wall_free_end_fraction",
+            "pair_gap_fraction",
+        ):
             lo, hi = getattr(self, name)
             if hi < lo:
                 raise ValueError(f"{name}: expected [low, high] with low <= high (got {[lo, hi]})")
+        if self.pair_gap_fraction[1] >= 1.0:
+            raise ValueError(
+                "pair_gap_fraction: expected a gap narrower than the hull's diameter, high "
+                f"end < 1 (got {list(self.pair_gap_fraction)})"
+            )
         if self.range_m[0] <= 0.0:
             raise ValueError(f"range_m: expected a positive low end (got {self.range_m[0]:g})")
         if self.clutter_max_offset_m <= self.clutter_min_offset_m:
@@ -185,6 +313,8 @@ class ChoiceDraw(_Table, Generic[T]):
 #: The factors, in the canonical order that fixes the cell numbering (the last varies
 #: fastest) and the order of random draws. Each maps to the table and key it overrides.
 FACTORS: dict[str, tuple[str, str]] = {
+    "avoider": ("base", "avoider"),
+    "vehicle": ("base", "vehicle"),
     "layout": ("base", "layout"),
     "frequency_hz": ("base", "frequency_hz"),
     "speed_mps": ("base", "speed_mps"),
@@ -204,6 +334,8 @@ FACTORS: dict[str, tuple[str, str]] = {
 class GridFactors(_Table):
     """``[factors.grid]``: a list of values per factor; the cells are their product."""
 
+    avoider: Annotated[tuple[AvoiderKind, ...], Field(min_length=1)] | None = None
+    vehicle: Annotated[tuple[VehicleKind, ...], Field(min_length=1)] | None = None
     layout: Annotated[tuple[Layout, ...], Field(min_length=1)] | None = None
     frequency_hz: Annotated[tuple[Frequency, ...], Field(min_length=1)] | None = None
     speed_mps: Annotated[tuple[Speed, ...], Field(min_length=1)] | None = None
@@ -222,6 +354,8 @@ class GridFactors(_Table):
 class RandomFactors(_Table):
     """``[factors.random]``: a distribution per factor, drawn once per run."""
 
+    avoider: ChoiceDraw[AvoiderKind] | None = None
+    vehicle: ChoiceDraw[VehicleKind] | None = None
     layout: ChoiceDraw[Layout] | None = None
     frequency_hz: NumberDraw[Frequency] | None = None
     speed_mps: NumberDraw[Speed] | None = None
@@ -289,7 +423,44 @@ class Campaign(_Table):
         """Number of grid cells (1 when nothing is gridded)."""
         return math.prod(len(v) for v in self.grid_factors.values())
 
+    def cell_grid_values(self, cell: int) -> dict[str, Any]:
+        """The grid factors' values of cell ``cell``, in canonical order (last fastest)."""
+        grid = self.grid_factors
+        out: dict[str, Any] = {}
+        rest = cell
+        for name, values in reversed(grid.items()):
+            out[name] = values[rest % len(values)]
+            rest //= len(values)
+        return {k: out[k] for k in grid}
+
+    @property
+    def uniform_cells(self) -> bool:
+        """Whether every cell runs ``encounters_per_cell`` encounters."""
+        per_value = self.campaign.encounters_per_value
+        return per_value is None or not per_value.counts()
+
+    def cell_encounters(self, cell: int) -> int:
+        """Encounters of cell ``cell``: ``encounters_per_cell``, or fewer as
+        ``campaign.encounters_per_value`` says for the cell's values (the smallest)."""
+        n = self.campaign.encounters_per_cell
+        per_value = self.campaign.encounters_per_value
+        if per_value is None:
+            return n
+        values = self.cell_grid_values(cell)
+        for factor, counts in per_value.counts().items():
+            n = min(n, counts.get(str(values.get(factor)), n))
+        return n
+
+    @property
+    def cell_sizes(self) -> tuple[int, ...]:
+        """Encounters of every cell, in cell order."""
+        if self.uniform_cells:
+            return (self.campaign.encounters_per_cell,) * self.n_cells
+        return tuple(self.cell_encounters(c) for c in range(self.n_cells))
+
     @property
     def n_runs(self) -> int:
-        """Total number of runs: cells times encounters per cell."""
-        return self.n_cells * self.campaign.encounters_per_cell
+        """Total number of runs: the sum of the cells' encounters."""
+        if self.uniform_cells:
+            return self.n_cells * self.campaign.encounters_per_cell
+        return sum(self.cell_sizes)

@@ -19,6 +19,7 @@ Failure handling (tested in ``tests/campaign``):
 from __future__ import annotations
 
 import contextlib
+import json
 import math
 import os
 import time
@@ -29,7 +30,7 @@ from typing import Any
 
 from fewbeam.campaign._config import Campaign
 from fewbeam.campaign._load import campaign_fingerprint, load_campaign
-from fewbeam.campaign._plan import cell_values, parse_run_id, run_id
+from fewbeam.campaign._plan import cell_values, parse_run_id, run_id, run_indices
 from fewbeam.campaign._run import RunFunction, execute_run
 from fewbeam.campaign._store import compact, done_run_ids, prepare_out_dir, write_run_row
 from fewbeam.errors import CampaignError, ConfigError, FewbeamError, InputError
@@ -61,7 +62,11 @@ ProgressCallback = Callable[[CampaignProgress], None]
 
 @dataclass(frozen=True)
 class CampaignResult:
-    """What an invocation of :func:`run_campaign` did and where its outputs are."""
+    """What an invocation of :func:`run_campaign` did and where its outputs are.
+
+    ``targets`` counts the safety targets met, missed and not measured (``summary.json``'s
+    ``safety.targets``) when the campaign varies the avoider and was analysed.
+    """
 
     name: str
     out_dir: Path
@@ -76,6 +81,7 @@ class CampaignResult:
     results_path: Path | None
     summary_path: Path | None
     report_path: Path | None
+    targets: tuple[int, int, int] | None = None
 
     @property
     def complete(self) -> bool:
@@ -104,6 +110,12 @@ class CampaignResult:
         ):
             if path is not None:
                 lines.append(f"  {label}: {path}")
+        if self.targets is not None:
+            met, missed, unmeasured = self.targets
+            lines.append(
+                f"  safety targets: {met} met, {missed} missed, {unmeasured} not measured "
+                "(report.md)"
+            )
         return "\n".join(lines)
 
 
@@ -193,14 +205,17 @@ def preflight(campaign: Campaign, max_cells: int = 64) -> None:
     """
     from fewbeam.avoider import Avoider
     from fewbeam.campaign._load import campaign_source
-    from fewbeam.campaign._plan import build_setup, run_spec
+    from fewbeam.campaign._plan import build_setup, cell_first_index, run_spec
+    from fewbeam.threshold import ThresholdAvoider
 
-    n_enc = campaign.campaign.encounters_per_cell
     for cell in range(min(campaign.n_cells, max_cells)):
-        spec = run_spec(campaign, cell * n_enc)
+        spec = run_spec(campaign, cell_first_index(campaign, cell))
         try:
             setup = build_setup(campaign, spec)
-            Avoider(setup.geometry, setup.avoider)
+            if setup.threshold is None:
+                Avoider(setup.geometry, setup.avoider)
+            else:
+                ThresholdAvoider(setup.geometry, setup.threshold)
         except FewbeamError as exc:
             where = ", ".join(f"{k}={v}" for k, v in cell_values(campaign, cell).items())
             raise ConfigError(
@@ -401,8 +416,7 @@ def run_campaign(
         skipped = 0
     else:
         done = done_run_ids(out)
-        n_enc = c.campaign.encounters_per_cell
-        todo = [i for i in range(total) if run_id(*divmod(i, n_enc)) not in done]
+        todo = [i for i, cell, enc in run_indices(c) if run_id(cell, enc) not in done]
         skipped = total - len(todo)
     n_workers = workers if workers is not None else max(1, min(os.cpu_count() or 1, len(todo)))
     tracker = _Tracker(total, len(todo), skipped, progress)
@@ -420,10 +434,14 @@ def run_campaign(
     n_have = table.num_rows
     results = out / "results.parquet"
     summary = report = None
+    targets: tuple[int, int, int] | None = None
     if analyse and n_have == total:
         from fewbeam.campaign._analysis import write_analysis
 
         summary, report = write_analysis(c, table, out)
+        if "avoider" in c.grid_factors or "avoider" in c.random_factors:
+            met = [t["met"] for t in json.loads(summary.read_text("utf-8"))["safety"]["targets"]]
+            targets = (met.count(True), met.count(False), met.count(None))
     return CampaignResult(
         name=c.campaign.name,
         out_dir=out,
@@ -438,4 +456,5 @@ def run_campaign(
         results_path=results,
         summary_path=summary,
         report_path=report,
+        targets=targets,
     )

@@ -10,7 +10,7 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
-from fewbeam.campaign._config import Campaign
+from fewbeam.campaign._config import COLUMN_KINDS, Campaign
 from fewbeam.errors import ConfigError
 from fewbeam.io._toml import (
     ConfigProblem,
@@ -172,9 +172,63 @@ def campaign_fingerprint(campaign: Campaign) -> str:
     return hashlib.sha256(text.encode("utf-8")).hexdigest()
 
 
-def _target_half_width_m(kind: str, size_m: float) -> float:
-    """Lateral half-width of the obstacle across the track (m), drift included."""
-    return size_m + (0.4 if kind == "tethered_float" else 0.0)
+def _target_half_width_m(kind: str, size_m: float, hull_radius_m: float) -> float:
+    """Lateral half-width of the obstacle across the track (m), drift included.
+
+    A piling pair's gap is narrower than the hull, so its half-width is below
+    ``hull_radius_m + 2 size_m``; a wall's free end is its thickness's half.
+    """
+    if kind == "tethered_float":
+        return size_m + 0.4
+    if kind == "piling_pair":
+        return hull_radius_m + 2.0 * size_m
+    if kind == "wall":
+        return 0.1
+    return size_m
+
+
+def _values(c: Campaign, name: str, base: Any) -> list[Any]:
+    """Every value a factor can take in the campaign: grid, random choices, or the base."""
+    grid, rand = c.grid_factors, c.random_factors
+    if name in grid:
+        return list(grid[name])
+    draw = rand.get(name)
+    if draw is not None:
+        out = [v for v in getattr(draw, "uniform", None) or ()]
+        return out + list(draw.choice or ())
+    return [base]
+
+
+def _per_value_checks(c: Campaign) -> list[ConfigProblem]:
+    problems: list[ConfigProblem] = []
+    per_value = c.campaign.encounters_per_value
+    if per_value is None:
+        return problems
+    grid, n_enc = c.grid_factors, c.campaign.encounters_per_cell
+    for factor, counts in per_value.counts().items():
+        key = f"campaign.encounters_per_value.{factor}"
+        if factor not in grid:
+            problems.append(
+                ConfigProblem(key, f"expected a factor of factors.grid (the cells' {factor})")
+            )
+            continue
+        for value, n in counts.items():
+            if value not in grid[factor]:
+                listed = ", ".join(str(v) for v in grid[factor])
+                problems.append(
+                    ConfigProblem(
+                        f"{key}.{value}", f"expected a value of factors.grid.{factor} ({listed})"
+                    )
+                )
+            elif n > n_enc:
+                problems.append(
+                    ConfigProblem(
+                        f"{key}.{value}",
+                        f"expected at most campaign.encounters_per_cell = {n_enc}",
+                        str(n),
+                    )
+                )
+    return problems
 
 
 def _cross_checks(c: Campaign) -> list[ConfigProblem]:
@@ -188,17 +242,34 @@ def _cross_checks(c: Campaign) -> list[ConfigProblem]:
                     "expected a factor in factors.grid or factors.random, not both",
                 )
             )
+    problems += _per_value_checks(c)
+    if c.avoider.kind != "fewbeam":
+        problems.append(
+            ConfigProblem(
+                "avoider.kind",
+                "expected 'fewbeam': a campaign chooses its avoider with base.avoider or the "
+                "avoider factor (default, paper, threshold, none)",
+                repr(c.avoider.kind),
+            )
+        )
     e, b = c.encounter, c.base
-    sizes = list(grid.get("target_size_m", ()))
-    kinds = list(grid.get("target_kind", ())) or [e.target_kind]
-    draw = rand.get("target_size_m")
-    if draw is not None:
-        sizes += [float(v) for v in getattr(draw, "uniform", None) or ()]
-        sizes += [float(v) for v in draw.choice or ()]
-    if "target_kind" in rand:
-        kinds += list(rand["target_kind"].choice or ())
-    size = max(sizes or [e.target_size_m])
-    reach = HULL_RADIUS_M[b.vehicle] + max(_target_half_width_m(k, size) for k in kinds)
+    ranges = e.target_size_range_m.ranges() if e.target_size_range_m is not None else {}
+    if ranges and ("target_size_m" in grid or "target_size_m" in rand):
+        problems.append(
+            ConfigProblem(
+                "encounter.target_size_range_m",
+                "expected either these size ranges or a target_size_m factor, not both",
+            )
+        )
+    sizes = [float(v) for v in _values(c, "target_size_m", e.target_size_m)]
+    kinds = [str(k) for k in _values(c, "target_kind", e.target_kind)]
+    hulls = [HULL_RADIUS_M[str(v)] for v in _values(c, "vehicle", b.vehicle)]
+
+    def size_of(kind: str) -> float:
+        return ranges[kind][1] if kind in ranges else max(sizes)
+
+    hull = max(hulls)
+    reach = hull + max(_target_half_width_m(k, size_of(k), hull) for k in kinds)
     if e.on_track_fraction < 1.0 and e.miss_lateral_m[0] <= reach:
         problems.append(
             ConfigProblem(
@@ -208,7 +279,10 @@ def _cross_checks(c: Campaign) -> list[ConfigProblem]:
                 f"{list(e.miss_lateral_m)}",
             )
         )
-    if b.depth_m + max(e.miss_vertical_m[1], e.on_track_offset_m) + size >= b.lake_depth_m:
+    free = [k for k in kinds if k not in COLUMN_KINDS]
+    size = max((size_of(k) for k in free), default=0.0)
+    offset = max(e.miss_vertical_m[1], e.on_track_offset_m)
+    if free and b.depth_m + offset + size >= b.lake_depth_m:
         problems.append(
             ConfigProblem(
                 "encounter.miss_vertical_m",
@@ -216,7 +290,7 @@ def _cross_checks(c: Campaign) -> list[ConfigProblem]:
                 f"{list(e.miss_vertical_m)}",
             )
         )
-    if b.depth_m - max(e.miss_vertical_m[1], e.on_track_offset_m) - size <= 0.0:
+    if free and b.depth_m - offset - size <= 0.0:
         problems.append(
             ConfigProblem(
                 "encounter.miss_vertical_m",

@@ -4,7 +4,10 @@ Numbering and seeds (``docs/campaigns.md``):
 
 - **cells** are the product of the grid factors in the canonical order of
   :data:`~fewbeam.campaign._config.FACTORS`, the last factor varying fastest;
-- run ``index = cell * encounters_per_cell + encounter``; its id is ``cCCCC-eEEEEE``;
+- cell ``c`` runs encounters ``0 .. n_c - 1`` (``n_c = encounters_per_cell``, or fewer
+  as ``encounters_per_value`` says); run indices go through the cells in order, so run
+  ``index = (n_0 + … + n_{c-1}) + encounter`` (``cell * encounters_per_cell + encounter``
+  when every cell has the same count); its id is ``cCCCC-eEEEEE``;
 - run ``index`` owns child ``index`` of ``numpy.random.SeedSequence(master_seed)``, i.e.
   ``SeedSequence(master_seed).spawn(n_runs)[index]``. Its child ``(index, 1)`` gives the
   closed loop's seed (sonar fading, vehicle and navigation noise, world drift). Its child
@@ -19,14 +22,17 @@ any order, with any number of workers.
 
 from __future__ import annotations
 
+import bisect
 import dataclasses
+import itertools
 import math
+from collections.abc import Iterator
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
-from fewbeam.campaign._config import FACTORS, Campaign, ChoiceDraw
+from fewbeam.campaign._config import COLUMN_KINDS, FACTORS, Campaign, ChoiceDraw
 from fewbeam.campaign._load import HULL_RADIUS_M, campaign_source
 from fewbeam.errors import CampaignError
 from fewbeam.scenario._config_build import build_run_setup
@@ -36,13 +42,22 @@ from fewbeam.vehicle import AvoidanceHelm, Setpoints, VehicleState
 
 __all__ = [
     "ACCEPTANCE_RADIUS_M",
+    "COLUMN_ROW_EDGES_M",
+    "PILING_TS_RANGE_M",
+    "WALL_SEGMENT_M",
     "Encounter",
     "PassiveHelm",
     "RunSpec",
     "build_setup",
+    "cell_first_index",
     "cell_values",
+    "n_obstacle_targets",
+    "obstacle_tables",
     "parse_run_id",
+    "run_avoidance",
     "run_id",
+    "run_indices",
+    "run_location",
     "run_spec",
     "scenario_table",
     "straight_path_clearance_m",
@@ -52,6 +67,33 @@ __all__ = [
 #: Acceptance radius of the transect's last waypoint (m). The waypoint is put this far
 #: beyond ``run_past_m``, so a run ends once the vehicle is ``run_past_m`` past the obstacle.
 ACCEPTANCE_RADIUS_M = 2.0
+
+#: Range (m) at which a piling's target strength is taken, ``10 log10(a r / 2)``: the
+#: infinite cylinder's (Urick 1983, table 9.1), since a sonar tens of metres from a
+#: piling is deep in its near field (``L²/λ`` is kilometres), where the finite
+#: cylinder's broadside formula would add tens of dB.
+PILING_TS_RANGE_M = 20.0
+
+#: Length of the segments a wall is built of (m). The simulator gives one echo per target,
+#: at its nearest point, so an obstacle that stands through the water column is built of
+#: pieces, each with its own echo: a wall of segments along its length, and a wall and a
+#: piling of rows in depth (:data:`COLUMN_ROW_EDGES_M`), so that the beams above and below
+#: the vehicle see it too (one target through the column would echo at the vehicle's
+#: depth only, and a dive would look clear).
+WALL_SEGMENT_M = 3.0
+
+#: Depths of the row edges of a column obstacle, relative to the vehicle's depth (m):
+#: rows from the surface to 3 m above it, ±3 m, and from 3 m below to the bottom. The
+#: outer rows' nearest edges, 3 m off the vehicle's depth, are at 6-17 degrees of
+#: elevation from 30 m to 10 m range: in the vertical fan's V±1 beams, where a climb or a
+#: dive would go. (Each piece costs the closed loop a clearance test per ping.)
+COLUMN_ROW_EDGES_M = (-3.0, 3.0)
+
+#: Diffuse backscatter of a wall's face (Lambert μ, dB re 1 m² per m²) and the height
+#: (m) of the band of it the beams see at a typical decision range, at a mean incidence
+#: cos² of 0.5: a segment's target strength is ``μ + 10 log10(0.5 · ℓ · h)``.
+WALL_MU_DB = -27.0
+WALL_BAND_M = 3.0
 
 
 def run_id(cell: int, encounter: int) -> str:
@@ -75,7 +117,6 @@ def parse_run_id(campaign: Campaign, text: str) -> int:
     >>> parse_run_id(load_campaign("beams"), "c0001-e000002")
     202
     """
-    n_enc = campaign.campaign.encounters_per_cell
     try:
         if text.isdigit():
             index = int(text)
@@ -84,9 +125,12 @@ def parse_run_id(campaign: Campaign, text: str) -> int:
             if not (c_part.startswith("c") and e_part.startswith("e")):
                 raise ValueError(text)
             cell, enc = int(c_part[1:]), int(e_part[1:])
-            if enc >= n_enc:
+            if cell >= campaign.n_cells:
+                index = campaign.n_runs + enc  # refused below: no such cell
+            elif enc >= campaign.cell_encounters(cell):
                 raise ValueError(text)
-            index = cell * n_enc + enc
+            else:
+                index = cell_first_index(campaign, cell) + enc
     except ValueError:
         raise CampaignError(f"run {text!r}: expected a run id 'cCCCC-eEEEEE' or an index") from None
     if not 0 <= index < campaign.n_runs:
@@ -99,14 +143,45 @@ def parse_run_id(campaign: Campaign, text: str) -> int:
 
 def cell_values(campaign: Campaign, cell: int) -> dict[str, Any]:
     """The grid factors' values of a cell, in canonical order."""
-    grid = campaign.grid_factors
-    sizes = [len(v) for v in grid.values()]
-    out: dict[str, Any] = {}
-    rest = cell
-    for (name, values), n in zip(reversed(grid.items()), reversed(sizes), strict=True):
-        out[name] = values[rest % n]
-        rest //= n
-    return {k: out[k] for k in grid}
+    return campaign.cell_grid_values(cell)
+
+
+def _offsets(campaign: Campaign) -> list[int]:
+    """Index of each cell's first run, and the run count last."""
+    out = [0]
+    for n in campaign.cell_sizes:
+        out.append(out[-1] + n)
+    return out
+
+
+def cell_first_index(campaign: Campaign, cell: int) -> int:
+    """The index of a cell's first run (encounter 0).
+
+    >>> from fewbeam.campaign._load import load_campaign
+    >>> cell_first_index(load_campaign("beams"), 2)
+    400
+    """
+    if campaign.uniform_cells:
+        return cell * campaign.campaign.encounters_per_cell
+    return _offsets(campaign)[cell]
+
+
+def run_location(campaign: Campaign, index: int) -> tuple[int, int]:
+    """``(cell, encounter)`` of run ``index`` (which must exist)."""
+    if campaign.uniform_cells:
+        return divmod(index, campaign.campaign.encounters_per_cell)
+    offsets = _offsets(campaign)
+    cell = bisect.bisect_right(offsets, index) - 1
+    return cell, index - offsets[cell]
+
+
+def run_indices(campaign: Campaign) -> Iterator[tuple[int, int, int]]:
+    """``(index, cell, encounter)`` of every run, in index order."""
+    index = 0
+    for cell, n in enumerate(campaign.cell_sizes):
+        for enc in range(n):
+            yield index, cell, enc
+            index += 1
 
 
 @dataclass(frozen=True)
@@ -117,6 +192,12 @@ class Encounter:
     positive to starboard) and down (vertical) of the track. ``on_track`` is the drawn
     category; whether the straight path actually touches the obstacle is
     :func:`straight_path_clearance_m`.
+
+    ``size_m`` is the obstacle's size (radius; each piling's radius for a pair; a wall's
+    length). A wall's ``lateral_m`` is where its free end is; ``wall_angle_rad`` turns it
+    from square across the track (positive: the free end nearer the vehicle) and
+    ``free_end_fraction`` is the share of its across-track extent beyond the track.
+    ``gap_fraction`` is a piling pair's gap as a fraction of the hull's diameter.
     """
 
     range_m: float
@@ -126,6 +207,10 @@ class Encounter:
     clutter_ned_m: tuple[tuple[float, float, float], ...]
     boat_crossing_north_m: float | None
     boat_crossing_time_s: float | None
+    size_m: float = 0.5
+    wall_angle_rad: float = 0.0
+    free_end_fraction: float = 0.0
+    gap_fraction: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -169,8 +254,7 @@ def run_spec(campaign: Campaign, index: int) -> RunSpec:
     """
     if not 0 <= index < campaign.n_runs:
         raise CampaignError(f"run index {index}: expected one in [0, {campaign.n_runs})")
-    n_enc = campaign.campaign.encounters_per_cell
-    cell, enc = divmod(index, n_enc)
+    cell, enc = run_location(campaign, index)
     master = campaign.campaign.master_seed
     draw_key = (enc, 0) if campaign.campaign.paired_encounters else (index, 0)
     rng = np.random.default_rng(np.random.SeedSequence(master, spawn_key=draw_key))
@@ -195,7 +279,11 @@ def run_spec(campaign: Campaign, index: int) -> RunSpec:
 
 
 def _encounter(campaign: Campaign, factors: dict[str, Any], rng: np.random.Generator) -> Encounter:
-    """Draw the encounter: range, side, offsets, clutter, boat (in this order)."""
+    """Draw the encounter: range, side, offsets, clutter, boat, shape (in this order).
+
+    The shape's four uniform draws (size, wall angle, free end, gap) come last and are
+    always made, so the earlier draws are those of campaigns before they existed.
+    """
     e, b = campaign.encounter, campaign.base
     rng_range = float(rng.uniform(*e.range_m))
     on_track = bool(rng.random() < float(factors["on_track_fraction"]))
@@ -222,6 +310,25 @@ def _encounter(campaign: Campaign, factors: dict[str, Any], rng: np.random.Gener
     if bool(factors["boats"]):
         boat_north = float(rng.uniform(0.0, rng_range))
         boat_time = float(rng.uniform(0.0, _duration_s(campaign, factors, rng_range)))
+    u_size, u_angle, u_end, u_gap = (float(x) for x in rng.random(4))
+    kind = str(factors["target_kind"])
+    ranges = e.target_size_range_m.ranges() if e.target_size_range_m is not None else {}
+    size = float(factors["target_size_m"])
+    if kind in ranges:
+        lo, hi = ranges[kind]
+        size = lo + (hi - lo) * u_size
+    angle = end = gap = 0.0
+    if kind in COLUMN_KINDS:
+        vertical = 0.0
+    if kind == "wall":
+        angle = math.radians(e.wall_max_angle_deg) * (2.0 * u_angle - 1.0)
+        lo, hi = e.wall_free_end_fraction
+        end = lo + (hi - lo) * u_end
+        if on_track:  # the free end, beyond the track on the drawn side
+            lateral = side * end * size * math.cos(angle)
+    if kind == "piling_pair":
+        lo, hi = e.pair_gap_fraction
+        gap = lo + (hi - lo) * u_gap
     return Encounter(
         range_m=rng_range,
         lateral_m=lateral,
@@ -230,6 +337,10 @@ def _encounter(campaign: Campaign, factors: dict[str, Any], rng: np.random.Gener
         clutter_ned_m=tuple(clutter),
         boat_crossing_north_m=boat_north,
         boat_crossing_time_s=boat_time,
+        size_m=size,
+        wall_angle_rad=angle,
+        free_end_fraction=end,
+        gap_fraction=gap,
     )
 
 
@@ -238,6 +349,16 @@ def _duration_s(campaign: Campaign, factors: dict[str, Any], range_m: float) -> 
     speed = float(factors["speed_mps"])
     natural = 1.5 * (range_m + campaign.encounter.run_past_m + ACCEPTANCE_RADIUS_M) / speed + 5.0
     return min(campaign.base.duration_s, natural)
+
+
+def _run_duration_s(campaign: Campaign, spec: RunSpec) -> float:
+    """The run's length: :func:`_duration_s`, plus the way round a wall's free end."""
+    f, enc = spec.factors, spec.encounter
+    natural = _duration_s(campaign, f, enc.range_m)
+    if f["target_kind"] == "wall" and enc.on_track:
+        detour = 1.5 * 2.0 * abs(enc.lateral_m) / float(f["speed_mps"])
+        natural = min(campaign.base.duration_s, natural + detour)
+    return natural
 
 
 def _layout_table(layout: str) -> dict[str, Any]:
@@ -250,26 +371,100 @@ def _layout_table(layout: str) -> dict[str, Any]:
     return {"layout": "uniform_fan", "n_beams": int(layout[3:])}
 
 
-def _obstacle_table(spec: RunSpec, campaign: Campaign) -> dict[str, Any]:
+def _column_rows(depth_m: float, lake_m: float, top_m: float) -> list[tuple[float, float]]:
+    """``(top, bottom)`` depths of a column obstacle's rows, from ``top_m`` to the bottom."""
+    edges = [top_m] + [depth_m + d for d in COLUMN_ROW_EDGES_M if 0.0 < depth_m + d < lake_m]
+    edges.append(lake_m)
+    return [(a, b) for a, b in itertools.pairwise(edges) if b > a]
+
+
+def _wall_tables(spec: RunSpec, campaign: Campaign) -> list[dict[str, Any]]:
+    """A wall from the bottom to the surface, as panels: segments from its free end, rows."""
+    enc, lake = spec.encounter, campaign.base.lake_depth_m
+    side = 1.0 if enc.lateral_m >= 0.0 else -1.0
+    phi, length = enc.wall_angle_rad, enc.size_m
+    if enc.on_track:  # back across the track, crossing it range_m ahead
+        d = (math.sin(phi), -side * math.cos(phi))
+        free = (enc.range_m - abs(enc.lateral_m) * math.tan(phi), enc.lateral_m)
+    else:  # away from the track, from its free end lateral_m off it
+        d = (math.sin(phi), side * math.cos(phi))
+        free = (enc.range_m, enc.lateral_m)
+    n = max(1, round(length / WALL_SEGMENT_M))
+    ell = length / n
+    ts = spec.factors["target_ts_db"]
+    ts_db = float(ts) if ts is not None else WALL_MU_DB + 10.0 * math.log10(0.5 * ell * WALL_BAND_M)
+    yaw = math.degrees(math.atan2(d[1], d[0]))
+    return [
+        {
+            "kind": "box",
+            "centre_ned_m": [free[0] + (k + 0.5) * ell * d[0], free[1] + (k + 0.5) * ell * d[1],
+                             0.5 * (top + bottom)],
+            "size_m": [ell, 0.2, bottom - top],
+            "yaw_deg": yaw,
+            "ts_db": ts_db,
+        }
+        for k in range(n)
+        for top, bottom in _column_rows(campaign.base.depth_m, lake, 0.0)
+    ]  # fmt: skip
+
+
+def _piling(
+    north: float, east: float, radius: float, ts: Any, campaign: Campaign
+) -> list[dict[str, Any]]:
+    """A vertical cylinder from the bottom to 1 m above the surface, in rows."""
+    ts_db = float(ts) if ts is not None else 10.0 * math.log10(radius * PILING_TS_RANGE_M / 2.0)
+    b = campaign.base
+    return [
+        {
+            "kind": "cylinder",
+            "centre_ned_m": [north, east, 0.5 * (top + bottom)],
+            "axis_ned": [0.0, 0.0, 1.0],
+            "length_m": bottom - top,
+            "radius_m": radius,
+            "ts_broadside_db": ts_db,
+        }
+        for top, bottom in _column_rows(b.depth_m, b.lake_depth_m, -1.0)
+    ]
+
+
+def obstacle_tables(campaign: Campaign, spec: RunSpec) -> list[dict[str, Any]]:
+    """The obstacle of a run as scenario ``[[targets]]`` tables (the run's first targets).
+
+    One target for a sphere, cylinder, box or float; a piling's rows in depth
+    (:data:`COLUMN_ROW_EDGES_M`), both pilings' for a pair; a wall's panels, segments
+    ``WALL_SEGMENT_M`` long from its free end by the same rows.
+    """
     f, enc, b = spec.factors, spec.encounter, campaign.base
-    kind, size = str(f["target_kind"]), float(f["target_size_m"])
+    kind, size = str(f["target_kind"]), enc.size_m
     ts = f["target_ts_db"]
     centre = [enc.range_m, enc.lateral_m, b.depth_m + enc.vertical_m]
     if kind == "sphere":
         out: dict[str, Any] = {"kind": "sphere", "centre_ned_m": centre, "radius_m": size}
         if ts is not None:
             out["ts_db"] = float(ts)
-        return out
+        return [out]
     if kind == "cylinder":
         out = {"kind": "cylinder", "centre_ned_m": centre, "length_m": 2.0, "radius_m": size}
         if ts is not None:
             out["ts_broadside_db"] = float(ts)
-        return out
+        return [out]
     if kind == "box":
         out = {"kind": "box", "centre_ned_m": centre, "size_m": [2 * size] * 3}
         if ts is not None:
             out["ts_db"] = float(ts)
-        return out
+        return [out]
+    if kind == "piling":
+        return _piling(enc.range_m, enc.lateral_m, size, ts, campaign)
+    if kind == "piling_pair":
+        gap = enc.gap_fraction * 2.0 * HULL_RADIUS_M[str(f["vehicle"])]
+        half = 0.5 * gap + size
+        return [
+            row
+            for s in (-1.0, 1.0)
+            for row in _piling(enc.range_m, enc.lateral_m + s * half, size, ts, campaign)
+        ]
+    if kind == "wall":
+        return _wall_tables(spec, campaign)
     length = 1.5
     tether = b.lake_depth_m - centre[2] - 0.5 * length
     out = {
@@ -281,7 +476,12 @@ def _obstacle_table(spec: RunSpec, campaign: Campaign) -> dict[str, Any]:
     }
     if ts is not None:
         out["ts_db"] = float(ts)
-    return out
+    return [out]
+
+
+def n_obstacle_targets(campaign: Campaign, spec: RunSpec) -> int:
+    """How many of the run's first targets make its obstacle (the rest are clutter)."""
+    return len(obstacle_tables(campaign, spec))
 
 
 def scenario_table(campaign: Campaign, spec: RunSpec) -> dict[str, Any]:
@@ -289,7 +489,7 @@ def scenario_table(campaign: Campaign, spec: RunSpec) -> dict[str, Any]:
     f, enc, b, e = spec.factors, spec.encounter, campaign.base, campaign.encounter
     speed, depth = float(f["speed_mps"]), b.depth_m
     end = enc.range_m + e.run_past_m + ACCEPTANCE_RADIUS_M
-    targets = [_obstacle_table(spec, campaign)]
+    targets = obstacle_tables(campaign, spec)
     targets += [
         {
             "kind": "sphere",
@@ -316,6 +516,9 @@ def scenario_table(campaign: Campaign, spec: RunSpec) -> dict[str, Any]:
     avoider = campaign.avoider.model_dump(mode="json", exclude_none=True)
     for name in ("sensitivity_db", "c_d", "waypoint_cost_c", "risk_tolerance"):
         avoider[name] = float(f[name])
+    avoider["kind"] = "threshold" if f["avoider"] == "threshold" else "fewbeam"
+    if f["avoider"] == "paper":  # AvoiderConfig.paper()
+        avoider.update(attribution="per_beam", a0="hold_heading", commit_side=False)
     sonar = _layout_table(str(f["layout"]))
     sonar["n_bins"] = b.n_bins
     sonar["max_range_m"] = b.max_range_m
@@ -327,7 +530,7 @@ def scenario_table(campaign: Campaign, spec: RunSpec) -> dict[str, Any]:
         "scenario": {
             "name": f"{campaign.campaign.name}-{spec.run_id}",
             "seed": spec.run_seed,
-            "duration_s": _duration_s(campaign, f, enc.range_m),
+            "duration_s": _run_duration_s(campaign, spec),
             "ping_interval_s": b.ping_interval_s,
             "dynamics_step_s": b.dynamics_step_s,
         },
@@ -337,10 +540,10 @@ def scenario_table(campaign: Campaign, spec: RunSpec) -> dict[str, Any]:
         "targets": targets,
         "boats": boats,
         "vehicle": {
-            "model": b.vehicle,
+            "model": str(f["vehicle"]),
             "depth_m": depth,
             "speed_mps": speed,
-            "hull_radius_m": HULL_RADIUS_M[b.vehicle],
+            "hull_radius_m": HULL_RADIUS_M[str(f["vehicle"])],
         },
         "sonar": sonar,
         "avoider": avoider,
@@ -357,8 +560,9 @@ def scenario_table(campaign: Campaign, spec: RunSpec) -> dict[str, Any]:
 class PassiveHelm(AvoidanceHelm):
     """A helm that ignores the avoider: the mission's set-points always pass through.
 
-    Used when ``campaign.avoidance = false``: the avoider still runs and its decisions are
-    recorded (so detections are measured), but the vehicle never obeys them.
+    Used when ``campaign.avoidance = false`` or the run's avoider is ``none``: the avoider
+    still runs and its decisions are recorded (so detections are measured), but the
+    vehicle never obeys them.
 
     >>> helm = PassiveHelm()
     >>> s = VehicleState.initial([0, 0, 10], 0.0, 1.5)
@@ -387,7 +591,7 @@ def build_setup(campaign: Campaign, spec: RunSpec) -> RunSetup:
     setup = build_run_setup(sc)
     avoider = setup.avoider.replace(**{"motion.displacement_step_m": campaign.base.motion_step_m})
     changes: dict[str, Any] = {"avoider": avoider}
-    if not campaign.campaign.avoidance:
+    if not run_avoidance(campaign, spec):
         h = setup.helm
         changes["helm"] = PassiveHelm(
             heading_offset_rad=h.heading_offset_rad,
@@ -399,32 +603,40 @@ def build_setup(campaign: Campaign, spec: RunSpec) -> RunSetup:
     return dataclasses.replace(setup, **changes)
 
 
-def straight_path_clearance_m(setup: RunSetup, step_m: float = 0.02) -> float:
-    """Clearance of the hull to the obstacle (target 0) if the vehicle held its track (m).
+def run_avoidance(campaign: Campaign, spec: RunSpec) -> bool:
+    """Whether the helm obeys the avoider in this run (not with ``avoider = none``)."""
+    return campaign.campaign.avoidance and spec.factors["avoider"] != "none"
+
+
+def straight_path_clearance_m(setup: RunSetup, step_m: float = 0.02, n_targets: int = 1) -> float:
+    """Clearance of the hull to the obstacle (the first ``n_targets`` targets) had the
+    vehicle held its track (m).
 
     The hull sweeps a cylinder of ``hull_radius_m`` about the straight track, so the
     clearance is the obstacle's smallest signed distance to the track's axis, less the
-    hull radius, sampled every ``step_m`` near the obstacle (a drifting float is taken at
+    hull radius, sampled every ``step_m`` near each target (a drifting float is taken at
     the time the vehicle passes). Negative or zero: the vehicle would collide without
     avoiding.
     """
     start = setup.initial_state.position_ned_m
     end = setup.mission.waypoints[-1]
-    target = setup.world.targets[0]
-    centre = target.centre_at(0.0)
     axis = end - start
     length = float(np.linalg.norm(axis))
     unit = axis / length
-    along = float(np.dot(centre - start, unit))
-    s = np.arange(max(0.0, along - 6.0), min(length, along + 6.0) + step_m, step_m)
-    points = start[None, :] + s[:, None] * unit[None, :]
     speed = max(setup.mission.speed_mps, 1e-6)
-    distances = [
-        float(np.min(target.signed_distance_m(chunk, float(np.mean(times)))))
-        for chunk, times in zip(
-            np.array_split(points, max(1, len(points) // 50)),
-            np.array_split(s / speed, max(1, len(points) // 50)),
-            strict=True,
-        )
-    ]
-    return min(distances) - setup.hull_radius_m
+    distances = []
+    for target in setup.world.targets[:n_targets]:
+        along = float(np.dot(target.centre_at(0.0) - start, unit))
+        s = np.arange(max(0.0, along - 6.0), min(length, along + 6.0) + step_m, step_m)
+        if s.size == 0:
+            continue
+        points = start[None, :] + s[:, None] * unit[None, :]
+        distances += [
+            float(np.min(target.signed_distance_m(chunk, float(np.mean(times)))))
+            for chunk, times in zip(
+                np.array_split(points, max(1, len(points) // 50)),
+                np.array_split(s / speed, max(1, len(points) // 50)),
+                strict=True,
+            )
+        ]
+    return min(distances, default=math.inf) - setup.hull_radius_m

@@ -21,7 +21,14 @@ from typing import Any
 import numpy as np
 
 from fewbeam.campaign._config import Campaign
-from fewbeam.campaign._plan import RunSpec, build_setup, run_spec, straight_path_clearance_m
+from fewbeam.campaign._plan import (
+    RunSpec,
+    build_setup,
+    n_obstacle_targets,
+    run_avoidance,
+    run_spec,
+    straight_path_clearance_m,
+)
 
 __all__ = ["RunFunction", "closed_loop_run", "execute_run"]
 
@@ -34,6 +41,7 @@ _METRICS = (
     "false_alarm_count", "false_alarm_rate_per_min", "unnecessary_manoeuvre",
     "path_deviation_mean_m", "path_deviation_max_m", "mission_completed",
     "completion_time_s", "duration_s", "n_pings", "straight_path_clearance_m",
+    "avoidable", "detection_range_m", "required_range_m", "side_reversals",
 )  # fmt: skip
 
 
@@ -52,18 +60,30 @@ def closed_loop_run(campaign: Campaign, spec: RunSpec) -> dict[str, Any]:
     - ``straight_path_clearance_m``: the hull's clearance to the obstacle had the vehicle
       held its track (≤ 0: it would have collided without avoiding);
     - ``obstacle_clearance_m`` / ``collided_with_obstacle``: clearance to the obstacle alone
-      (the other targets are clutter);
+      (its targets: two for a piling pair, a wall's segments; the others are clutter);
     - ``unnecessary_manoeuvre``: the avoider took control (and the helm obeyed) although the
-      straight path would have missed the obstacle.
+      straight path would have missed the obstacle;
+    - ``avoidable``, ``detection_range_m``, ``required_range_m``: whether the obstacle
+      could be avoided at all (:mod:`._avoidability`);
+    - ``side_reversals``: left-right switches of the avoidance
+      (:func:`fewbeam.scenario._metrics.side_reversals`).
     """
+    from fewbeam.campaign._avoidability import avoidability
     from fewbeam.scenario._metrics import run_metrics
     from fewbeam.scenario._runner import run_closed_loop
 
     setup = build_setup(campaign, spec)
-    straight = straight_path_clearance_m(setup)
+    n_obstacle = n_obstacle_targets(campaign, spec)
+    straight = straight_path_clearance_m(setup, n_targets=n_obstacle)
+    avoid = avoidability(
+        setup,
+        n_obstacle,
+        float(spec.factors["sensitivity_db"]),
+        setup.avoider.decision.margin_m,
+    )
     record = run_closed_loop(setup)
     m = run_metrics(record)
-    obstacle = float(np.min(record.target_clearance_m[:, 0]))
+    obstacle = float(np.min(record.target_clearance_m[:, :n_obstacle]))
     took_over = int(m["takeover_count"]) > 0
     return {
         "collided": bool(m["collided"]),
@@ -76,7 +96,7 @@ def closed_loop_run(campaign: Campaign, spec: RunSpec) -> dict[str, Any]:
         "takeover_count": int(m["takeover_count"]),
         "false_alarm_count": int(m["false_alarm_count"]),
         "false_alarm_rate_per_min": m["false_alarm_rate_per_min"],
-        "unnecessary_manoeuvre": bool(campaign.campaign.avoidance and took_over and straight > 0),
+        "unnecessary_manoeuvre": bool(run_avoidance(campaign, spec) and took_over and straight > 0),
         "path_deviation_mean_m": m["path_deviation_mean_m"],
         "path_deviation_max_m": m["path_deviation_max_m"],
         "mission_completed": bool(m["mission_completed"]),
@@ -84,6 +104,10 @@ def closed_loop_run(campaign: Campaign, spec: RunSpec) -> dict[str, Any]:
         "duration_s": m["duration_s"],
         "n_pings": int(m["n_pings"]),
         "straight_path_clearance_m": straight,
+        "avoidable": avoid.avoidable,
+        "detection_range_m": avoid.detection_range_m,
+        "required_range_m": avoid.required_range_m,
+        "side_reversals": int(m["side_reversals"]),
     }
 
 
@@ -101,6 +125,8 @@ def _spec_columns(campaign: Campaign, spec: RunSpec, fingerprint: str) -> dict[s
         "draw_key": ",".join(str(k) for k in spec.draw_key),
         "spawn_key": spec.index,
         "run_seed": spec.run_seed,
+        "avoider": str(f["avoider"]),
+        "vehicle": str(f["vehicle"]),
         "layout": str(f["layout"]),
         "frequency_hz": float(f["frequency_hz"]),
         "speed_mps": float(f["speed_mps"]),
@@ -110,11 +136,11 @@ def _spec_columns(campaign: Campaign, spec: RunSpec, fingerprint: str) -> dict[s
         "waypoint_cost_c": float(f["waypoint_cost_c"]),
         "risk_tolerance": float(f["risk_tolerance"]),
         "target_kind": str(f["target_kind"]),
-        "target_size_m": float(f["target_size_m"]),
+        "target_size_m": e.size_m,
         "target_ts_db": _finite(f["target_ts_db"]),
         "on_track_fraction": float(f["on_track_fraction"]),
         "boats": bool(f["boats"]),
-        "avoidance": campaign.campaign.avoidance,
+        "avoidance": run_avoidance(campaign, spec),
         "obstacle_range_m": e.range_m,
         "obstacle_lateral_m": e.lateral_m,
         "obstacle_vertical_m": e.vertical_m,
@@ -158,6 +184,12 @@ def execute_run(
     row["wall_time_s"] = time.perf_counter() - t0
     row["cpu_time_s"] = time.process_time() - c0
     row["fewbeam_version"] = __version__
-    for key in ("min_clearance_m", "obstacle_clearance_m", "straight_path_clearance_m"):
+    for key in (
+        "min_clearance_m",
+        "obstacle_clearance_m",
+        "straight_path_clearance_m",
+        "detection_range_m",
+        "required_range_m",
+    ):
         row[key] = _finite(row[key])
     return row

@@ -51,6 +51,7 @@ SCHEMA = pa.schema(
         ("run_id", _S), ("index", _I), ("cell", _I), ("cell_id", _S), ("encounter", _I),
         ("campaign", _S), ("fingerprint", _S),
         ("master_seed", _I), ("draw_key", _S), ("spawn_key", _I), ("run_seed", _I),
+        ("avoider", _S), ("vehicle", _S),
         ("layout", _S), ("frequency_hz", _F), ("speed_mps", _F), ("water_temperature_c", _F),
         ("sensitivity_db", _F), ("c_d", _F), ("waypoint_cost_c", _F), ("risk_tolerance", _F),
         ("target_kind", _S), ("target_size_m", _F), ("target_ts_db", _F),
@@ -65,14 +66,25 @@ SCHEMA = pa.schema(
         ("unnecessary_manoeuvre", _B),
         ("path_deviation_mean_m", _F), ("path_deviation_max_m", _F),
         ("mission_completed", _B), ("completion_time_s", _F), ("duration_s", _F),
-        ("n_pings", _I), ("wall_time_s", _F), ("cpu_time_s", _F), ("fewbeam_version", _S),
+        ("n_pings", _I),
+        ("avoidable", _B), ("detection_range_m", _F), ("required_range_m", _F),
+        ("side_reversals", _I),
+        ("wall_time_s", _F), ("cpu_time_s", _F), ("fewbeam_version", _S),
         ("status", _S), ("error", _S),
     ]
 )  # fmt: skip
 
 
 #: Columns added after the first format; rows written without them read as null.
-OPTIONAL_COLUMNS = ("cpu_time_s",)
+OPTIONAL_COLUMNS = (
+    "cpu_time_s",
+    "avoider",
+    "vehicle",
+    "avoidable",
+    "detection_range_m",
+    "required_range_m",
+    "side_reversals",
+)
 
 
 def _manifest(campaign: Campaign) -> dict[str, Any]:

@@ -5,7 +5,7 @@ Rule, Probabilistic Trajectory, Path Planning); see ``docs/theory-decision.md``.
 """
 
 from fewbeam.decision._config import DecisionConfig
-from fewbeam.decision._maker import DecisionMaker, DecisionResult
+from fewbeam.decision._maker import DecisionMaker, DecisionResult, HelmPlan
 from fewbeam.decision._sweep import locate_body_points, swept_cell_operator
 from fewbeam.decision._trajectory import (
     ACTIONS,
@@ -19,6 +19,7 @@ __all__ = [
     "DecisionConfig",
     "DecisionMaker",
     "DecisionResult",
+    "HelmPlan",
     "TrajectoryEnsemble",
     "TrajectoryModel",
     "TrajectorySet",

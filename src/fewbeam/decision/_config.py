@@ -4,11 +4,15 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import Literal
 
 from fewbeam.decision._trajectory import ACTIONS, TrajectoryModel
 from fewbeam.errors import ConfigError
 
-__all__ = ["DecisionConfig"]
+__all__ = ["A0Model", "DecisionConfig"]
+
+#: What ``a⁰``, the helm's own plan, is taken to be (see :class:`DecisionConfig`).
+A0Model = Literal["helm_plan", "hold_heading"]
 
 
 @dataclass(frozen=True)
@@ -55,10 +59,35 @@ class DecisionConfig:
     hold_min_decisions
         Hysteresis: once it has taken control, the avoider keeps it for at least this many
         decisions and holds its action meanwhile unless that action's own risk exceeds
-        the tolerance (0: no hold, the paper's memoryless rule).
+        the tolerance. Default 5 (half a second of pings); 0: no hold, the paper's
+        memoryless rule.
     release_factor
-        Hysteresis: control returns to the helm when ``P(straight)`` falls to
-        ``risk_tolerance · release_factor`` or below, in (0, 1] (1: the paper's rule).
+        Hysteresis: control returns to the helm when ``P(a⁰)`` falls to
+        ``risk_tolerance · release_factor`` or below, in (0, 1]. Default 0.3, so that a
+        risk hovering at the tolerance does not hand control back and forth ping by
+        ping; 1: the paper's rule.
+    a0
+        What the helm does when the avoider does not act, the plan the takeover and the
+        release are judged on. ``"helm_plan"`` (default): the mission guidance's own way
+        back to its line or waypoint (line-of-sight guidance flown under the trajectory
+        model's rate limits, from the track the helm reports in
+        :class:`~fewbeam.avoider.Waypoint`), so that control returns only when that way is
+        clear. ``"hold_heading"``: hold the current heading and pitch (the paper's
+        ``straight``).
+    commit_side
+        While the avoider holds control, keep the manoeuvre (side or vertical sense) it
+        chose first: another is taken only when the committed one's own risk exceeds the
+        tolerance and the other's is within it and less than half of the committed one's
+        (a switch between left and right is a side reversal, counted in the run
+        metrics); ``straight`` (hold the course reached) stays allowed. ``False``: the
+        paper's memoryless choice, ping by ping.
+    blanking_m
+        Cells whose far edge is at most this range (m) are not swept. Every trajectory
+        starts inside them, so they cannot tell the actions apart, and an echo first seen
+        there cannot be avoided; near-field speckle there would only trigger takeovers
+        that no action resolves. Default 1.5 m: beyond it the tube (0.45 m) no longer
+        covers the outer sectors (from 25°: ``0.45 / sin 25° ≈ 1.06 m``, plus a bin); about
+        0.6 s at 2.5 m/s.
     trajectory_model
         The vehicle response model.
     trajectory_seed
@@ -93,8 +122,11 @@ class DecisionConfig:
     manoeuvre_cost_cm: float = 0.0
     risk_tolerance: float = 0.1
     tie_tolerance: float = 1e-3
-    hold_min_decisions: int = 0
-    release_factor: float = 1.0
+    hold_min_decisions: int = 5
+    release_factor: float = 0.3
+    a0: A0Model = "helm_plan"
+    commit_side: bool = True
+    blanking_m: float = 1.5
     trajectory_model: TrajectoryModel = field(default_factory=TrajectoryModel)
     trajectory_seed: int = 0
     max_speed_mps: float = 2.5
@@ -124,6 +156,7 @@ class DecisionConfig:
             ("collision_cost_c1", 0.0, False),
             ("manoeuvre_cost_cm", 0.0, False),
             ("tie_tolerance", 0.0, False),
+            ("blanking_m", 0.0, False),
             ("max_speed_mps", 0.0, True),
             ("speed_step_mps", 0.0, True),
         ):
@@ -149,6 +182,10 @@ class DecisionConfig:
             raise ConfigError(
                 f"must be an integer, got {self.trajectory_seed!r}", key="trajectory_seed"
             )
+        if self.a0 not in ("helm_plan", "hold_heading"):
+            raise ConfigError(f"must be 'helm_plan' or 'hold_heading', got {self.a0!r}", key="a0")
+        if not isinstance(self.commit_side, bool):
+            raise ConfigError(f"must be true or false, got {self.commit_side!r}", key="commit_side")
         if not isinstance(self.trajectory_model, TrajectoryModel):
             raise ConfigError(
                 f"must be a TrajectoryModel, got {type(self.trajectory_model).__name__}",

@@ -37,10 +37,43 @@ from fewbeam.decision._trajectory import TrajectoryEnsemble, TrajectorySet
 from fewbeam.errors import ConfigError, InputError
 from fewbeam.map import PolarGrid
 
-__all__ = ["DecisionMaker", "DecisionResult"]
+__all__ = ["DecisionMaker", "DecisionResult", "HelmPlan"]
 
 #: Largest ``w p`` fed to ``log1p(-w p)``: a certain cell gives P = 1 to rounding, not -inf.
 _WP_MAX = 1.0 - 2.0**-52
+
+#: The opposite of each side (commitment rule).
+_OPPOSITE = {"left": "right", "right": "left", "up": "down", "down": "up"}
+
+#: Quanta of the helm-plan operator cache: relative line heading, cross-track, pitch.
+_PLAN_YAW_STEP_RAD = math.radians(2.0)
+_PLAN_CROSS_STEP_M = 0.25
+_PLAN_PITCH_STEP_RAD = math.radians(1.0)
+_PLAN_CACHE_SIZE = 64
+
+
+@dataclass(frozen=True)
+class HelmPlan:
+    """What the helm will do when the avoider does not act (``a⁰``), body-relative.
+
+    Parameters
+    ----------
+    track_yaw_rad
+        Heading of the line the guidance follows (or, without a line, of the waypoint),
+        relative to the current heading (rad, + to starboard).
+    cross_track_m
+        Distance of the vehicle from the line (m, + to starboard of it); 0 without a line.
+    lookahead_m
+        Look-ahead of the line-of-sight guidance (m); ``inf``: a constant heading command.
+    pitch_rad
+        Pitch the helm commands relative to the current one (rad, + up).
+    """
+
+    track_yaw_rad: float
+    cross_track_m: float = 0.0
+    lookahead_m: float = math.inf
+    pitch_rad: float = 0.0
+
 
 #: Actions scored on each grid of the 2 x 2-D approximation.
 _PLANE_ACTIONS = {
@@ -68,6 +101,12 @@ class DecisionResult:
     waypoint_cost
         ``C0^k = c · angle(final heading, waypoint)``, before the offset (0 without a
         waypoint).
+    plan_collision_probability
+        ``P(collision | a⁰)``, the risk the takeover and the release are judged on: the
+        helm's plan (``config.a0 = "helm_plan"`` with a :class:`HelmPlan`), otherwise
+        ``straight``'s.
+    side_reversals
+        Reversals of the committed side since the avoider took control.
     """
 
     action: str
@@ -76,6 +115,8 @@ class DecisionResult:
     collision_probability: Mapping[str, float]
     expected_loss: Mapping[str, float]
     waypoint_cost: Mapping[str, float]
+    plan_collision_probability: float = 0.0
+    side_reversals: int = 0
 
 
 @dataclass(frozen=True, eq=False)
@@ -197,10 +238,17 @@ class DecisionMaker:
         w = (n_r - np.arange(n_r) * cfg.c_d) / n_r
         self._weights = tuple(np.ascontiguousarray(np.broadcast_to(w, g.shape)).ravel() for g in gs)
         self._n_cells = sum(g.n_cells for g in gs)
-        self._excluded = self._shared_centre_cells() if len(gs) == 2 else None
+        # Cells inside the blanking range are never swept (see DecisionConfig.blanking_m).
+        self._blank = tuple(
+            np.broadcast_to(g.range_edges_m[1:] <= cfg.blanking_m, g.shape).ravel() for g in gs
+        )
+        self._excluded = self._shared_centre_cells() | self._blank[1] if len(gs) == 2 else None
         self._cache: OrderedDict[int, _Operator] = OrderedDict()
+        self._plan_cache: OrderedDict[tuple[int, ...], sp.csr_matrix] = OrderedDict()
         self._held: str | None = None
         self._held_count = 0
+        self._committed: dict[str, str] = {}
+        self._reversals = 0
         # Per grid, the near-cell weight times the starboard and up components of every
         # cell's centre direction, (n_cells, 2): the tie-break's evidence is p @ this.
         self._side_up = tuple(
@@ -255,13 +303,13 @@ class DecisionMaker:
         act_of_row = np.repeat(np.array(self._actions), n_per)
         rho = cfg.tube_radius_m
         if len(self._grids) == 1:
-            matrix = swept_cell_operator(self._grids[0], paths, rho)
+            matrix = swept_cell_operator(self._grids[0], paths, rho, excluded_cells=self._blank[0])
         else:
             h, v = self._grids
             rows_h = np.isin(act_of_row, _PLANE_ACTIONS["horizontal"])
             rows_v = np.isin(act_of_row, ("up", "down"))
-            a_h = swept_cell_operator(h, paths, rho, rows=rows_h)
-            a_v = swept_cell_operator(v, paths, rho, rows=rows_v)
+            a_h = swept_cell_operator(h, paths, rho, rows=rows_h, excluded_cells=self._blank[0])
+            a_v = swept_cell_operator(v, paths, rho, rows=rows_v, excluded_cells=self._blank[1])
             a_v0 = swept_cell_operator(
                 v,
                 paths,
@@ -276,6 +324,69 @@ class DecisionMaker:
         while len(self._cache) > cfg.cache_size:
             self._cache.popitem(last=False)
         return op
+
+    def _sweep_like_straight(self, paths: npt.NDArray[np.float64]) -> sp.csr_matrix:
+        """Swept-cell operator of paths scored as ``straight`` is (both grids in 2 x 2-D)."""
+        rho = self._config.tube_radius_m
+        if len(self._grids) == 1:
+            return swept_cell_operator(self._grids[0], paths, rho, excluded_cells=self._blank[0])
+        h, v = self._grids
+        a_h = swept_cell_operator(h, paths, rho, excluded_cells=self._blank[0])
+        a_v = swept_cell_operator(v, paths, rho, excluded_cells=self._excluded)
+        return sp.hstack((a_h, a_v), format="csr")
+
+    def _plan_operator(self, key: int, plan: HelmPlan) -> sp.csr_matrix | None:
+        """The plan's swept-cell operator, or ``None`` when the plan is ``straight``."""
+        la = plan.lookahead_m
+        pk = (
+            key,
+            round(plan.track_yaw_rad / _PLAN_YAW_STEP_RAD),
+            round(plan.cross_track_m / _PLAN_CROSS_STEP_M) if math.isfinite(la) else 0,
+            round(la) if math.isfinite(la) else -1,
+            round(plan.pitch_rad / _PLAN_PITCH_STEP_RAD),
+        )
+        heading_err = pk[1] * _PLAN_YAW_STEP_RAD
+        if math.isfinite(la):
+            heading_err -= math.atan(pk[2] * _PLAN_CROSS_STEP_M / max(la, 1e-9))
+        if abs(heading_err) < 0.5 * _PLAN_YAW_STEP_RAD and pk[4] == 0:
+            return None  # on the line, heading along it: the helm holds its course
+        op = self._plan_cache.get(pk)
+        if op is not None:
+            self._plan_cache.move_to_end(pk)
+            return op
+        cfg = self._config
+        speed = min(key * cfg.speed_step_mps, cfg.max_speed_mps)
+        ts = self._ensemble.plan_at_speed(
+            speed,
+            horizon_s=cfg.horizon_s,
+            step_m=self._step_m,
+            track_yaw_rad=pk[1] * _PLAN_YAW_STEP_RAD,
+            cross_track_m=pk[2] * _PLAN_CROSS_STEP_M if math.isfinite(la) else 0.0,
+            lookahead_m=float(pk[3]) if math.isfinite(la) else math.inf,
+            pitch_cmd_rad=pk[4] * _PLAN_PITCH_STEP_RAD,
+        )
+        op = self._sweep_like_straight(ts.points_m[0])
+        op.sort_indices()
+        self._plan_cache[pk] = op
+        while len(self._plan_cache) > _PLAN_CACHE_SIZE:
+            self._plan_cache.popitem(last=False)
+        return op
+
+    def plan_trajectories(self, speed_mps: float, plan: HelmPlan) -> npt.NDArray[np.float64]:
+        """The helm plan's sampled trajectories at a speed, ``(n_trajectories, n_t, 3)`` (m)."""
+        cfg = self._config
+        speed = self._check_speed(speed_mps)
+        ts = self._ensemble.plan_at_speed(
+            speed,
+            horizon_s=cfg.horizon_s,
+            step_m=self._step_m,
+            track_yaw_rad=plan.track_yaw_rad,
+            cross_track_m=plan.cross_track_m,
+            lookahead_m=plan.lookahead_m,
+            pitch_cmd_rad=plan.pitch_rad,
+        )
+        out: npt.NDArray[np.float64] = ts.points_m[0]
+        return out
 
     def swept_operator(self, speed_mps: float) -> sp.csr_matrix:
         """The 0/1 trajectory-by-cell operator used at a speed.
@@ -373,6 +484,7 @@ class DecisionMaker:
         speed_mps: float,
         waypoint: tuple[float, float] | None = None,
         *,
+        plan: HelmPlan | None = None,
         check: bool = True,
     ) -> DecisionResult:
         """Score every action on the map and apply the takeover rule.
@@ -389,6 +501,9 @@ class DecisionMaker:
             Direction to the waypoint relative to the current forward axis,
             ``(yaw_rad, pitch_rad)`` (yaw + to starboard, pitch + up), or None (no waypoint
             cost).
+        plan
+            The helm's plan, ``a⁰`` (used when ``config.a0 == "helm_plan"``); ``None``:
+            ``straight``.
         check
             ``False`` skips the shape and range checks of ``probabilities`` (for the
             avoider, whose map is valid by construction).
@@ -404,8 +519,10 @@ class DecisionMaker:
             negative, not finite or above ``max_speed_mps``, or the waypoint is malformed.
         """
         cfg = self._config
-        op = self._operator(self._key(self._check_speed(speed_mps)))
-        log_free = op.matrix @ self._log_free(probabilities, check)
+        key = self._key(self._check_speed(speed_mps))
+        op = self._operator(key)
+        cells_log_free = self._log_free(probabilities, check)
+        log_free = op.matrix @ cells_log_free
         p_traj = np.expm1(log_free, out=log_free).reshape(self._n_act, -1)
         # P_k = mean of 1 - Π(1 - w p) = -mean(expm1(log_free)), clipped to [0, 1].
         sums = (np.add.reduce(p_traj, axis=1) / -p_traj.shape[1]).tolist()
@@ -418,14 +535,23 @@ class DecisionMaker:
         risk = [loss + cfg.collision_cost_c1 * p for loss, p in zip(loss_h0, p_act, strict=True)]
         best = self._actions[self._best(risk, op, probabilities)]
         p_by = dict(zip(self._actions, p_act, strict=True))
-        takeover, action = self._takeover(p_by, best)
+        risk_by = dict(zip(self._actions, risk, strict=True))
+        p_plan = p_by["straight"]
+        if cfg.a0 == "helm_plan" and plan is not None:
+            plan_op = self._plan_operator(key, plan)
+            if plan_op is not None:
+                lp = plan_op @ cells_log_free
+                p_plan = min(max(float(-np.expm1(lp).mean()), 0.0), 1.0)
+        takeover, action = self._takeover(p_by, risk_by, best, p_plan)
         return DecisionResult(
             action=action,
             takeover=takeover,
             best_action=best,
             collision_probability=MappingProxyType(p_by),
-            expected_loss=MappingProxyType(dict(zip(self._actions, risk, strict=True))),
+            expected_loss=MappingProxyType(risk_by),
             waypoint_cost=MappingProxyType(dict(zip(self._actions, c0, strict=True))),
+            plan_collision_probability=p_plan,
+            side_reversals=self._reversals,
         )
 
     def _best(
@@ -451,32 +577,66 @@ class DecisionMaker:
         return tied[int(np.argmin(toward))]
 
     # ----------------------------------------------------------- hysteresis
-    def _takeover(self, p: Mapping[str, float], best: str) -> tuple[bool, str]:
+    def _takeover(
+        self, p: Mapping[str, float], risk: Mapping[str, float], best: str, p0: float
+    ) -> tuple[bool, str]:
         """The takeover state machine (see :meth:`reset` and the module notes).
 
-        HELM --P0 > tol--> AVOID(a*); AVOID stays while P0 > tol · release_factor or fewer
-        than ``hold_min_decisions`` decisions have passed since takeover; during the hold
-        it keeps its action unless that action's own risk exceeds tol, else follows a*.
+        HELM --P(a⁰) > tol--> AVOID(a*); AVOID stays while P(a⁰) > tol · release_factor
+        or fewer than ``hold_min_decisions`` decisions have passed since takeover; during
+        the hold it keeps its action unless that action's own risk exceeds tol, else
+        follows a*. With ``commit_side`` the choice is restricted to the committed sides.
         """
         cfg = self._config
-        p0 = p["straight"]
         if self._held is None:
             if p0 > cfg.risk_tolerance:
-                self._held, self._held_count = best, 1
-                return True, best
+                self._committed, self._reversals = {}, 0
+                choice = self._commit(p, risk, best)
+                self._held, self._held_count = choice, 1
+                return True, choice
             return False, "straight"
         self._held_count += 1
         in_hold = self._held_count <= cfg.hold_min_decisions
         if not in_hold and p0 <= cfg.risk_tolerance * cfg.release_factor:
             self._held, self._held_count = None, 0
+            self._committed = {}
             return False, "straight"
         if not (in_hold and p[self._held] <= cfg.risk_tolerance):
-            self._held = best
+            self._held = self._commit(p, risk, best)
         return True, self._held
+
+    def _commit(self, p: Mapping[str, float], risk: Mapping[str, float], best: str) -> str:
+        """``best`` unless it abandons the committed manoeuvre; commits to the first one.
+
+        Rule: the first manoeuvre (left, right, up or down) chosen during a takeover is
+        committed. Another one is taken only when the committed one's own risk exceeds
+        the tolerance and the other's is within it and below half of the committed one's
+        (a switch; counted as a side reversal between left and right). Otherwise the
+        committed manoeuvre goes on, unless ``straight`` (hold the course reached so far)
+        has a lower expected loss by more than the tie tolerance.
+        """
+        if not self._config.commit_side:
+            return best
+        held = self._committed.get("manoeuvre")
+        choice = best
+        if held is not None and best not in (held, "straight"):
+            tol = self._config.risk_tolerance
+            if p[held] > tol and p[best] <= min(tol, 0.5 * p[held]):
+                if {held, best} == {"left", "right"}:
+                    self._reversals += 1
+            else:
+                # Hold the course reached only when that is clearly better (beyond the
+                # tie tolerance): between equals, the avoidance goes on.
+                tol = self._config.tie_tolerance * self._config.collision_cost_c1
+                choice = "straight" if risk["straight"] < risk[held] - tol else held
+        if choice in _OPPOSITE:
+            self._committed["manoeuvre"] = choice
+        return choice
 
     def reset(self) -> None:
         """Return control to the helm and forget the hysteresis state (keeps the cache)."""
         self._held, self._held_count = None, 0
+        self._committed, self._reversals = {}, 0
 
     @property
     def in_control(self) -> bool:

@@ -331,6 +331,92 @@ class TrajectoryEnsemble:
             arr.flags.writeable = False
         return TrajectorySet(self.actions, float(speed_mps), t, points, final_yaw, final_pitch)
 
+    def plan_at_speed(
+        self,
+        speed_mps: float,
+        *,
+        horizon_s: float,
+        step_m: float,
+        track_yaw_rad: float,
+        cross_track_m: float,
+        lookahead_m: float,
+        pitch_cmd_rad: float,
+    ) -> TrajectorySet:
+        """The helm's own plan, ``a⁰``: line-of-sight guidance back to its line.
+
+        The helm steers for ``ψ_d = χ - atan(e / Δ)`` (Fossen 2021, lookahead-based
+        steering), ``χ`` the line's heading relative to the current one, ``e`` the
+        cross-track distance (positive to starboard of the line), ``Δ`` the look-ahead
+        (``inf``: a constant heading command ``χ``, straight at the waypoint). The vehicle
+        follows through the model's limits: a heading loop of time constant
+        ``2 τ_yaw`` commands a yaw rate capped at the full turn rate (and ``U / R_min``),
+        reached through the first-order lag ``τ_yaw``; the pitch goes to
+        ``clip(pitch_cmd_rad, ±pitch_rad)`` as in :meth:`at_speed`::
+
+            r_c = clip(wrap(ψ_d - ψ) / (2 τ_yaw), ±min(f(U) r_turn, U / R_min))
+            dr/dt = (r_c - r) / τ_yaw,   dψ/dt = r + δr,   de/dt = U sin(ψ - χ)
+
+        ``δr`` and the pitch noise and speed factor are the ``straight`` action's draws
+        (the helm's heading-keeping noise; on its line the plan is ``straight`` with that
+        noise corrected by the heading loop).
+
+        Returns
+        -------
+        TrajectorySet
+            One action, ``("plan",)``, with ``n_per_action`` trajectories.
+        """
+        if "straight" not in self.actions:
+            raise ConfigError("the helm's plan needs the 'straight' action's draws")
+        m = self.model
+        k = self.actions.index("straight")
+        factor = self.speed_factor[k]
+        u = speed_mps * factor  # (N,)
+        u_max = speed_mps * float(factor.max())
+        n_steps = max(math.ceil(horizon_s / 0.1), math.ceil(u_max * horizon_s / step_m))
+        t = np.linspace(0.0, horizon_s, n_steps + 1)
+        dt = horizon_s / n_steps
+        f = m.authority(u)
+        rate_cap = np.minimum(f * m.turn_rate_rps, u / m.min_turn_radius_m)
+        bias = self.yaw_rate_cmd_rps[k]
+        th_c = float(np.clip(pitch_cmd_rad, -m.pitch_rad, m.pitch_rad)) * f + self.pitch_cmd_rad[k]
+        lag = -math.expm1(-dt / m.yaw_tau_s)
+        lag_p = -math.expm1(-dt / m.pitch_tau_s)
+        t_head = 2.0 * m.yaw_tau_s
+        n = len(u)
+        psi = np.zeros((n, n_steps + 1))
+        theta = np.zeros((n, n_steps + 1))
+        r = np.zeros(n)
+        e = np.full(n, float(cross_track_m))
+        finite_la = math.isfinite(lookahead_m)
+        for s_ in range(n_steps):
+            psi_d = track_yaw_rad - (np.arctan(e / lookahead_m) if finite_la else 0.0)
+            err = (psi_d - psi[:, s_] + math.pi) % (2.0 * math.pi) - math.pi
+            r_c = np.clip(err / t_head, -rate_cap, rate_cap)
+            r_new = r + (r_c - r) * lag
+            psi[:, s_ + 1] = psi[:, s_] + (0.5 * (r + r_new) + bias) * dt
+            r = r_new
+            e = e + u * np.sin(0.5 * (psi[:, s_] + psi[:, s_ + 1]) - track_yaw_rad) * dt
+            d = np.clip((th_c - theta[:, s_]) * lag_p, -rate_cap * dt, rate_cap * dt)
+            theta[:, s_ + 1] = theta[:, s_] + d
+        psi_mid = 0.5 * (psi[:, 1:] + psi[:, :-1])
+        th_mid = 0.5 * (theta[:, 1:] + theta[:, :-1])
+        ds = (u * dt)[:, None]
+        steps = np.stack(
+            (
+                ds * np.cos(th_mid) * np.cos(psi_mid),
+                ds * np.cos(th_mid) * np.sin(psi_mid),
+                -ds * np.sin(th_mid),
+            ),
+            axis=-1,
+        )
+        points = np.zeros((1, n, n_steps + 1, 3))
+        np.cumsum(steps, axis=1, out=points[0, :, 1:, :])
+        final_yaw = psi[None, :, -1].copy()
+        final_pitch = theta[None, :, -1].copy()
+        for arr in (t, points, final_yaw, final_pitch):
+            arr.flags.writeable = False
+        return TrajectorySet(("plan",), float(speed_mps), t, points, final_yaw, final_pitch)
+
     def _turns(self) -> npt.NDArray[np.bool_]:
         return np.array([[_COMMAND_SIGN[a][0] != 0.0] for a in self.actions])
 

@@ -3,7 +3,9 @@
 A :class:`RunLog` is the in-memory record of one run. :func:`write_run_log` and
 :func:`read_run_log` store it as NetCDF4 (``docs/run-log-format.md``);
 :func:`export_bag` and :func:`import_bag` move it to and from ROS 2 bags in sqlite3 or
-MCAP storage (``docs/ros2.md``).
+MCAP storage (``docs/ros2.md``). :func:`fit_trajectory_model` fits the decision's trajectory
+model to the manoeuvres a log holds, :func:`trajectory_model_toml` writes it as a
+scenario's ``[avoider.trajectories]`` table (``docs/vehicle.md``).
 """
 
 from fewbeam.io._bag_export import (
@@ -25,6 +27,11 @@ from fewbeam.io._runlog import (
     RunLog,
     Truth,
 )
+from fewbeam.io._trajectory_log import (
+    fit_trajectory_log,
+    fit_trajectory_model,
+    trajectory_model_toml,
+)
 
 __all__ = [
     "DEFAULT_DECISION_TOPIC",
@@ -41,8 +48,11 @@ __all__ = [
     "Truth",
     "body_to_sonar",
     "export_bag",
+    "fit_trajectory_log",
+    "fit_trajectory_model",
     "import_bag",
     "read_run_log",
     "sonar_to_body",
+    "trajectory_model_toml",
     "write_run_log",
 ]

@@ -8,11 +8,18 @@ exponential-intensity (Rayleigh) or log-normal family, with NaN, out-of-range an
 saturated (censored) samples handled; the map adds it to its log-odds
 (:func:`posterior_log_odds`). :class:`BackgroundEstimator` estimates ``mu0`` from the data
 when no sonar model supplies it. :func:`draw_levels` is the statistical echo model used by
-tests and demonstrations. Theory: ``docs/theory-measurement.md``.
+tests and demonstrations. :class:`CrossBeamAttribution` reads a bright bin's beams together
+so that an echo's leakage into the other beams is no evidence for their sectors. Theory:
+``docs/theory-measurement.md``.
 """
 
 from fewbeam.measurement._adaptive import AdaptiveSensitivity, evidence_rate, sensitivity_for_rate
-from fewbeam.measurement._background import BackgroundEstimator, BackgroundState
+from fewbeam.measurement._attribution import CrossBeamAttribution, leakage_envelope
+from fewbeam.measurement._background import (
+    BackgroundEstimator,
+    BackgroundState,
+    dilated_background_db,
+)
 from fewbeam.measurement._echo import draw_levels
 from fewbeam.measurement._likelihood import (
     MeasurementResult,
@@ -23,6 +30,7 @@ from fewbeam.measurement._model import (
     DEFAULT_MAX_ABS_LLR,
     LOGNORMAL_MEAN_OFFSET_DB,
     LOGNORMAL_SIGMA_DB,
+    Attribution,
     Family,
     MeasurementModel,
 )
@@ -32,13 +40,17 @@ __all__ = [
     "LOGNORMAL_MEAN_OFFSET_DB",
     "LOGNORMAL_SIGMA_DB",
     "AdaptiveSensitivity",
+    "Attribution",
     "BackgroundEstimator",
     "BackgroundState",
+    "CrossBeamAttribution",
     "Family",
     "MeasurementModel",
     "MeasurementResult",
+    "dilated_background_db",
     "draw_levels",
     "evidence_rate",
+    "leakage_envelope",
     "log_likelihood_ratio",
     "posterior_log_odds",
     "sensitivity_for_rate",

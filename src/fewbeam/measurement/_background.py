@@ -465,3 +465,33 @@ def _lowest_order_statistics(rows: list[FloatArray]) -> list[FloatArray]:
 
 def _is_real(value: object) -> bool:
     return not isinstance(value, bool) and isinstance(value, int | float | np.integer | np.floating)
+
+
+def dilated_background_db(
+    background_db: npt.ArrayLike, bins: int, *, step_db: float = 3.0
+) -> npt.NDArray[np.float64]:
+    """The background raised to its neighbours' level next to steps in range (a new array).
+
+    Where the largest level within ``±bins`` range bins exceeds a bin's own by more than
+    ``step_db``, the bin takes that level; elsewhere it keeps its own (the estimate's
+    noise, about 0.3 dB r.m.s., never reaches the threshold, so a smooth background is
+    unchanged). NaN only where every neighbour is NaN; ``bins`` = 0 returns a copy. The
+    avoider reads its estimated background through it
+    (``AvoiderConfig.background_dilation_bins``): where a boundary's return steps up by
+    10 dB within a bin, the vehicle's depth jitter moves the step from ping to ping, and
+    the bins at the step would otherwise read the lit pings as echoes.
+
+    Examples
+    --------
+    >>> dilated_background_db([[60.0, 60.5, 75.0, 60.0, np.nan]], 1)
+    array([[60., 75., 75., 75., 60.]])
+    """
+    bg = np.asarray(background_db, dtype=np.float64)
+    top = bg.copy()
+    for shift in range(1, bins + 1):
+        np.fmax(top[..., shift:], bg[..., :-shift], out=top[..., shift:])
+        np.fmax(top[..., :-shift], bg[..., shift:], out=top[..., :-shift])
+    with np.errstate(invalid="ignore"):
+        keep = ~(top - bg > step_db) & ~np.isnan(bg)
+    out: npt.NDArray[np.float64] = np.where(keep, bg, top)
+    return out

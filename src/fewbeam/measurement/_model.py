@@ -25,11 +25,13 @@ __all__ = [
     "DEFAULT_MAX_ABS_LLR",
     "LOGNORMAL_MEAN_OFFSET_DB",
     "LOGNORMAL_SIGMA_DB",
+    "Attribution",
     "Family",
     "MeasurementModel",
 ]
 
 Family = Literal["exponential", "lognormal"]
+Attribution = Literal["joint", "per_beam"]
 
 #: Standard deviation of ``10 log10 X`` for an exponential variate ``X`` (dB):
 #: ``Var[ln X] = π²/6`` for any scale, so ``σ = (10 / ln 10) · π / √6 ≈ 5.57 dB``.
@@ -92,6 +94,18 @@ class MeasurementModel:
         (glitches, interference, boat noise bursts) are limited; one such sample changes
         the odds by at most ``e**8 ≈ 3000``, and H0 samples at the expected
         ``-KL ≈ -0.81`` nats per ping bring the cell back within about ten pings (1 s).
+    attribution
+        How a range bin's levels become evidence for the map's sectors.
+        ``"joint"`` (default): all beams' levels in the bin are read together through the
+        beams' two-way patterns (amplitude comparison, as in monopulse direction finding),
+        so that an echo leaking into the neighbours of the beam that holds it is attributed
+        to that beam's sector alone (``docs/theory-measurement.md``). ``"per_beam"``: each
+        beam's level is evidence for its own sector only (the paper's model).
+    attribution_min_excess_db
+        The joint attribution reads a bin whose strongest beam is at least this far above
+        its background (dB, >= 0); a weaker echo's leakage (12 dB and more below it in the
+        neighbours) is far below their background, and the two models agree there, so
+        such bins keep the per-beam evidence.
     min_level_db, max_level_db
         Plausible bounds of a received level (dB). A finite level outside
         ``[min_level_db, max_level_db]`` is invalid (it updates nothing and is flagged
@@ -125,9 +139,16 @@ class MeasurementModel:
     max_abs_llr: float = DEFAULT_MAX_ABS_LLR
     min_level_db: float = -150.0
     max_level_db: float = 300.0
+    attribution: Attribution = "joint"
+    attribution_min_excess_db: float = 10.0
 
     def __post_init__(self) -> None:
+        if self.attribution not in ("joint", "per_beam"):
+            raise ConfigError(
+                f"must be 'joint' or 'per_beam', got {self.attribution!r}", key="attribution"
+            )
         for name in (
+            "attribution_min_excess_db",
             "sensitivity_db",
             "lognormal_sigma_db",
             "lognormal_mean_offset_db",
@@ -136,6 +157,11 @@ class MeasurementModel:
             "max_level_db",
         ):
             object.__setattr__(self, name, _finite(name, getattr(self, name)))
+        if self.attribution_min_excess_db < 0.0:
+            raise ConfigError(
+                f"must be >= 0 dB, got {self.attribution_min_excess_db}",
+                key="attribution_min_excess_db",
+            )
         if self.sensitivity_db < 0.0:
             raise ConfigError(f"must be >= 0 dB, got {self.sensitivity_db}", key="sensitivity_db")
         if self.family not in ("exponential", "lognormal"):

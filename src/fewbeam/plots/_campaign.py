@@ -1,4 +1,5 @@
-"""Campaign figures: collision rates, detection ranges, the trade-off curve, clearances.
+"""Campaign figures: collision rates, detection ranges, the trade-off curve, clearances,
+and the safety campaign's collision rate per avoider, vehicle and speed.
 
 Each function takes the campaign's results table (``results.parquet`` read with
 :func:`fewbeam.campaign.read_results`) and/or its summary
@@ -25,6 +26,7 @@ if TYPE_CHECKING:
 __all__ = [
     "campaign_figures",
     "plot_clearance_histograms",
+    "plot_collision_rate_by_avoider",
     "plot_collision_rates",
     "plot_detection_ranges",
     "plot_tradeoff",
@@ -80,6 +82,46 @@ def plot_collision_rates(summary: Mapping[str, Any], *, title: str | None = None
     if ax.get_legend_handles_labels()[0]:
         ax.legend(fontsize="small")
     ax.set_title(title or f"{summary['campaign']}: collisions (Wilson 95 %)")
+    fig.tight_layout()
+    out: Figure = fig
+    return out
+
+
+def plot_collision_rate_by_avoider(summary: Mapping[str, Any]) -> Figure:
+    """Collision rate on avoidable on-track runs, per avoider × vehicle × speed (Wilson 95 %).
+
+    One group of points per vehicle and speed along the x axis, one colour per avoider;
+    a point without runs is left out. The targets' 1 % and 3 % lines are drawn.
+    """
+    plt = _pyplot()
+    safety = summary["safety"]
+    rows = [r for r in safety["table"] if r["collision"]["n"]]
+    groups = sorted({(r["vehicle"], r["speed_mps"]) for r in rows})
+    avoiders = list(safety["avoiders"])
+    fig, ax = plt.subplots(figsize=(max(6.0, 0.9 * len(groups) + 2.5), 4.0))
+    x = {g: i for i, g in enumerate(groups)}
+    width = 0.7 / max(1, len(avoiders))
+    for k, name in enumerate(avoiders):
+        mine = [r for r in rows if r["avoider"] == name]
+        if not mine:
+            continue
+        xs = [
+            x[(r["vehicle"], r["speed_mps"])] + (k - 0.5 * (len(avoiders) - 1)) * width
+            for r in mine
+        ]
+        p = [r["collision"]["rate"] for r in mine]
+        lo = [r["collision"]["rate"] - r["collision"]["ci95"][0] for r in mine]
+        hi = [r["collision"]["ci95"][1] - r["collision"]["rate"] for r in mine]
+        ax.errorbar(xs, p, yerr=[lo, hi], fmt="o", capsize=3, color=f"C{k}", label=name)
+    for level, style in ((0.01, ":"), (0.03, "--")):
+        ax.axhline(level, color="0.4", linestyle=style, linewidth=0.8)
+    ax.set_xticks(range(len(groups)), [f"{v}\n{u:g} m/s" for v, u in groups])
+    ax.set_ylabel("collision rate (avoidable, on track)")
+    ax.set_ylim(bottom=0.0)
+    ax.grid(axis="y", alpha=0.3)
+    if ax.get_legend_handles_labels()[0]:
+        ax.legend(fontsize="small", title="avoider")
+    ax.set_title(f"{summary['campaign']}: collisions per avoider (Wilson 95 %)")
     fig.tight_layout()
     out: Figure = fig
     return out
@@ -173,9 +215,20 @@ def plot_clearance_histograms(table: pa.Table, summary: Mapping[str, Any]) -> Fi
 def campaign_figures(
     table: pa.Table, summary: Mapping[str, Any], out_dir: str | Path
 ) -> dict[str, Path]:
-    """Write the four campaign figures as PNG in ``out_dir``; name → path."""
+    """Write the campaign figures as PNG in ``out_dir``; name → path.
+
+    The four layout figures always; ``collision_rate_by_avoider.png`` when the summary's
+    safety table compares something (more than one avoider × vehicle × speed with runs).
+    """
     out = Path(out_dir)
+    extra: dict[str, Path] = {}
+    safety = summary.get("safety")
+    if safety is not None and sum(1 for r in safety["table"] if r["collision"]["n"]) > 1:
+        extra["collision_rate_by_avoider"] = save_figure(
+            plot_collision_rate_by_avoider(summary), out / "collision_rate_by_avoider.png"
+        )
     return {
+        **extra,
         "collision_rate": save_figure(plot_collision_rates(summary), out / "collision_rate.png"),
         "detection_range": save_figure(
             plot_detection_ranges(table, summary), out / "detection_range.png"

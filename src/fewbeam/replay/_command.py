@@ -120,6 +120,16 @@ def replay(
     """
     overrides = parse_sets(sets) if not isinstance(sets, Mapping) else dict(sets)
     settings = [ReplaySetting(float(s), overrides) for s in sensitivities]
+    if any("boat_noise_rejection" in e.overrides for e in extra_settings) and (
+        "boat_noise_rejection" not in overrides
+    ):
+        # Beside rejection variants, the plain settings are the ones without it (whatever
+        # the recorded run used), so that the summary shows what rejection changes.
+        settings = [
+            ReplaySetting(s.sensitivity_db, {**s.overrides, "boat_noise_rejection": False},
+                          label=s.name)
+            for s in settings
+        ]  # fmt: skip
     settings += list(extra_settings)
     if not settings:
         raise InputError("replay: give at least one sensitivity or setting")
@@ -151,9 +161,9 @@ def replay_command(
 ) -> dict[str, Any]:
     """What ``fewbeam replay`` runs: the sensitivities, and the "beyond the paper" variants.
 
-    With ``boat_noise_rejection`` every sensitivity is replayed a second time with
-    ``boat_noise_rejection = true``; with ``adaptive_sensitivity`` one more setting derives
-    Δ per beam from the data (``adaptive_sensitivity = true``), so the summary and the
+    With ``boat_noise_rejection`` every sensitivity is replayed without rejection and a
+    second time with ``boat_noise_rejection = true`` (rejection is on by default); with
+    ``adaptive_sensitivity`` one more setting derives Δ per beam from the data (``adaptive_sensitivity = true``), so the summary and the
     figures show each effect beside the plain settings. Explicit ``--set`` values of the
     same keys apply to every setting instead.
 

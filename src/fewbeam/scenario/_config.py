@@ -45,6 +45,7 @@ __all__ = [
     "SurfaceConfig",
     "TargetConfig",
     "TetheredFloatTarget",
+    "ThresholdSection",
     "TrajectoriesConfig",
     "UniformFanLayout",
     "VehicleConfig",
@@ -310,6 +311,7 @@ class AcousticsConfig(_Table):
 class _LayoutBase(_Table):
     n_bins: Annotated[int, Field(ge=1, le=100_000)] = 219
     max_range_m: Annotated[float, Field(gt=0.0, le=10_000.0)] = 50.0
+    cross_beam_fading: Literal["correlated", "independent"] = "correlated"
     acoustics: AcousticsConfig = AcousticsConfig()
 
 
@@ -372,29 +374,45 @@ SonarConfig = Annotated[
 
 # ------------------------------------------------------------------------- [avoider]
 class TrajectoriesConfig(_Table):
-    """``[avoider.trajectories]``: the stochastic vehicle-response model of the decision."""
+    """``[avoider.trajectories]``: the stochastic vehicle-response model of the decision.
 
-    turn_rate_deg_s: Positive = 10.0
-    turn_rate_std_deg_s: NonNegative = 2.0
-    pitch_deg: Annotated[float, Field(gt=0.0, lt=60.0)] = 15.0
-    pitch_std_deg: NonNegative = 3.0
-    hold_yaw_rate_std_deg_s: NonNegative = 0.5
-    hold_pitch_std_deg: NonNegative = 1.0
-    yaw_tau_s: Positive = 1.0
-    pitch_tau_s: Positive = 1.5
-    speed_rel_std: Annotated[float, Field(ge=0.0, le=1.0)] = 0.05
-    min_turn_radius_m: Positive = 4.0
-    min_control_speed_mps: NonNegative = 0.2
-    full_control_speed_mps: Positive = 0.5
+    ``source = "vehicle"`` derives the model from the scenario's vehicle at the mission
+    speed (:func:`fewbeam.vehicle.trajectory_model_from_vehicle`), and a key given here
+    replaces the derived value; ``"manual"`` takes the keys given and the library
+    defaults of :class:`fewbeam.decision.TrajectoryModel` for the rest.
+    """
+
+    source: Literal["vehicle", "manual"] = "vehicle"
+    turn_rate_deg_s: Positive | None = None
+    turn_rate_std_deg_s: NonNegative | None = None
+    pitch_deg: Annotated[float, Field(gt=0.0, lt=60.0)] | None = None
+    pitch_std_deg: NonNegative | None = None
+    hold_yaw_rate_std_deg_s: NonNegative | None = None
+    hold_pitch_std_deg: NonNegative | None = None
+    yaw_tau_s: Positive | None = None
+    pitch_tau_s: Positive | None = None
+    speed_rel_std: Annotated[float, Field(ge=0.0, le=1.0)] | None = None
+    min_turn_radius_m: Positive | None = None
+    min_control_speed_mps: NonNegative | None = None
+    full_control_speed_mps: Positive | None = None
 
     @model_validator(mode="after")
     def _speeds(self) -> TrajectoriesConfig:
-        if self.full_control_speed_mps <= self.min_control_speed_mps:
+        lo, hi = self.min_control_speed_mps, self.full_control_speed_mps
+        if lo is not None and hi is not None and hi <= lo:
             raise ValueError(
                 f"full_control_speed_mps: expected more than min_control_speed_mps = "
-                f"{self.min_control_speed_mps:g} m/s (got {self.full_control_speed_mps:g})"
+                f"{lo:g} m/s (got {hi:g})"
             )
         return self
+
+
+class ThresholdSection(_Table):
+    """``[avoider.threshold]``: the hand-written threshold avoider (``kind = "threshold"``)."""
+
+    range_m: Positive = 20.0
+    threshold_db: Annotated[float, Field(gt=0.0, le=60.0)] = 12.0
+    clear_pings: Annotated[int, Field(ge=1, le=100_000)] = 20
 
 
 Action = Literal["straight", "left", "right", "up", "down"]
@@ -403,6 +421,7 @@ Action = Literal["straight", "left", "right", "up", "down"]
 class AvoiderSection(_Table):
     """``[avoider]``: the paper's parameters and the avoider's safeguards."""
 
+    kind: Literal["fewbeam", "threshold"] = "fewbeam"
     representation: Literal["2x2d", "3d"] = "2x2d"
     background: Literal["estimated", "model"] = "estimated"
     likelihood: Literal["exponential", "lognormal"] = "exponential"
@@ -420,12 +439,16 @@ class AvoiderSection(_Table):
     prior: Probability = 1e-6
     p_min: Probability = 1e-7
     p_max: Probability = 0.999
-    hold_min_decisions: Annotated[int, Field(ge=0)] = 0
-    release_factor: Annotated[float, Field(gt=0.0, le=1.0)] = 1.0
+    hold_min_decisions: Annotated[int, Field(ge=0)] = 5
+    release_factor: Annotated[float, Field(gt=0.0, le=1.0)] = 0.3
     combine: Literal["sum", "union"] = "sum"
-    boat_noise_rejection: bool = False
+    boat_noise_rejection: bool = True
     noise_rejection_db: Positive = 3.0
+    attribution: Literal["joint", "per_beam"] = "joint"
+    a0: Literal["helm_plan", "hold_heading"] = "helm_plan"
+    commit_side: bool = True
     trajectories: TrajectoriesConfig = TrajectoriesConfig()
+    threshold: ThresholdSection = ThresholdSection()
 
     @model_validator(mode="after")
     def _checks(self) -> AvoiderSection:

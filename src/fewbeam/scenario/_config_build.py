@@ -41,6 +41,7 @@ from fewbeam.scenario._config_load import scenario_source, scenario_to_dict
 from fewbeam.scenario._runner import NavigationNoise, RunSetup
 from fewbeam.simulate import SonarAcoustics
 from fewbeam.sonar import SonarGeometry
+from fewbeam.threshold import ThresholdConfig
 from fewbeam.vehicle import (
     AvoidanceHelm,
     KinematicParams,
@@ -51,6 +52,7 @@ from fewbeam.vehicle import (
     Vehicle,
     VehicleState,
     lawnmower,
+    trajectory_model_from_vehicle,
 )
 from fewbeam.world import (
     Boat,
@@ -75,6 +77,8 @@ __all__ = [
     "build_mission",
     "build_navigation_noise",
     "build_run_setup",
+    "build_threshold_config",
+    "build_trajectory_model",
     "build_vehicle",
     "build_world",
 ]
@@ -361,6 +365,65 @@ def build_navigation_noise(sc: Scenario) -> NavigationNoise:
 
 
 # --------------------------------------------------------------------------- avoider
+#: Scenario key of each :class:`TrajectoryModel` field, and whether the key is in degrees.
+_TRAJECTORY_KEYS: dict[str, tuple[str, bool]] = {
+    "turn_rate_rps": ("turn_rate_deg_s", True),
+    "turn_rate_std_rps": ("turn_rate_std_deg_s", True),
+    "pitch_rad": ("pitch_deg", True),
+    "pitch_std_rad": ("pitch_std_deg", True),
+    "hold_yaw_rate_std_rps": ("hold_yaw_rate_std_deg_s", True),
+    "hold_pitch_std_rad": ("hold_pitch_std_deg", True),
+    "yaw_tau_s": ("yaw_tau_s", False),
+    "pitch_tau_s": ("pitch_tau_s", False),
+    "speed_rel_std": ("speed_rel_std", False),
+    "min_turn_radius_m": ("min_turn_radius_m", False),
+    "min_control_speed_mps": ("min_control_speed_mps", False),
+    "full_control_speed_mps": ("full_control_speed_mps", False),
+}
+
+#: Seed of the derivation's process-noise repeats: the derived model is a property of the
+#: vehicle and speed, the same in every run (whatever its seed), so it is cached across runs.
+TRAJECTORY_FIT_SEED = 0
+
+
+def build_trajectory_model(sc: Scenario) -> TrajectoryModel:
+    """The decision's trajectory model (``[avoider.trajectories]``).
+
+    ``source = "vehicle"``: derived from the scenario's vehicle and helm at the mission
+    speed over the avoider's horizon (:func:`fewbeam.vehicle.trajectory_model_from_vehicle`,
+    cached), with the keys given replacing derived values; ``"manual"``: the keys given,
+    the :class:`TrajectoryModel` defaults for the rest.
+
+    Examples
+    --------
+    >>> from fewbeam.scenario._config_load import load_scenario
+    >>> m = build_trajectory_model(load_scenario("head_on_sphere"))
+    >>> round(math.degrees(m.turn_rate_rps), 2)
+    5.95
+    """
+    tr = sc.avoider.trajectories
+    given: dict[str, float] = {}
+    for name, (key, degrees) in _TRAJECTORY_KEYS.items():
+        value = getattr(tr, key)
+        if value is not None:
+            given[name] = _rad(value) if degrees else float(value)
+    if tr.source == "manual":
+        with _part(sc, "avoider.trajectories"):
+            return TrajectoryModel(**given)
+    vehicle, helm = build_vehicle(sc), build_helm(sc)
+    with _part(sc, "avoider.trajectories"):
+        derived = trajectory_model_from_vehicle(
+            vehicle,
+            sc.mission.speed_mps,
+            helm,
+            rng=np.random.default_rng(TRAJECTORY_FIT_SEED),
+            horizon_s=sc.avoider.horizon_s,
+            dynamics_step_s=sc.scenario.dynamics_step_s,
+            control_interval_s=sc.scenario.ping_interval_s,
+        )
+        return dataclasses.replace(derived, **given)
+
+
 def build_avoider_config(sc: Scenario) -> AvoiderConfig:
     """The avoider's settings: measurement, motion and decision parts and its own fields.
 
@@ -376,23 +439,8 @@ def build_avoider_config(sc: Scenario) -> AvoiderConfig:
     ('2x2d', 7.0, 0.15)
     """
     a = sc.avoider
-    tr = a.trajectories
     radius = a.vehicle_radius_m if a.vehicle_radius_m is not None else sc.vehicle.hull_radius_m
-    with _part(sc, "avoider.trajectories"):
-        model = TrajectoryModel(
-            turn_rate_rps=_rad(tr.turn_rate_deg_s),
-            turn_rate_std_rps=_rad(tr.turn_rate_std_deg_s),
-            pitch_rad=_rad(tr.pitch_deg),
-            pitch_std_rad=_rad(tr.pitch_std_deg),
-            hold_yaw_rate_std_rps=_rad(tr.hold_yaw_rate_std_deg_s),
-            hold_pitch_std_rad=_rad(tr.hold_pitch_std_deg),
-            yaw_tau_s=tr.yaw_tau_s,
-            pitch_tau_s=tr.pitch_tau_s,
-            speed_rel_std=tr.speed_rel_std,
-            min_turn_radius_m=tr.min_turn_radius_m,
-            min_control_speed_mps=tr.min_control_speed_mps,
-            full_control_speed_mps=tr.full_control_speed_mps,
-        )
+    model = build_trajectory_model(sc)
     with _part(sc, "avoider"):
         decision_kw: dict[str, object] = {}
         if isinstance(sc.vehicle, KinematicVehicleConfig):
@@ -410,13 +458,17 @@ def build_avoider_config(sc: Scenario) -> AvoiderConfig:
             risk_tolerance=a.risk_tolerance,
             hold_min_decisions=a.hold_min_decisions,
             release_factor=a.release_factor,
+            a0=a.a0,
+            commit_side=a.commit_side,
             trajectory_model=model,
             trajectory_seed=sc.scenario.seed,
             **decision_kw,  # type: ignore[arg-type]
         )
         return AvoiderConfig(
             representation=a.representation,
-            measurement=MeasurementModel(sensitivity_db=a.sensitivity_db, family=a.likelihood),
+            measurement=MeasurementModel(
+                sensitivity_db=a.sensitivity_db, family=a.likelihood, attribution=a.attribution
+            ),
             motion=MotionConfig(combine=a.combine),
             decision=decision,
             prior=a.prior,
@@ -426,6 +478,32 @@ def build_avoider_config(sc: Scenario) -> AvoiderConfig:
             nominal_speed_mps=sc.mission.speed_mps,
             boat_noise_rejection=a.boat_noise_rejection,
             noise_rejection_db=a.noise_rejection_db,
+        )
+
+
+def build_threshold_config(sc: Scenario) -> ThresholdConfig | None:
+    """The threshold avoider's settings when ``avoider.kind = "threshold"``, else ``None``.
+
+    ``[avoider.threshold]`` gives R, T and N (:class:`fewbeam.threshold.ThresholdConfig`);
+    the actions are the avoider's ``actions``.
+
+    Examples
+    --------
+    >>> from fewbeam.scenario._config_load import load_scenario
+    >>> sc = load_scenario("head_on_sphere", overrides={"avoider.kind": "threshold"})
+    >>> build_threshold_config(sc).range_m
+    20.0
+    """
+    a = sc.avoider
+    if a.kind != "threshold":
+        return None
+    t = a.threshold
+    with _part(sc, "avoider.threshold"):
+        return ThresholdConfig(
+            range_m=t.range_m,
+            threshold_db=t.threshold_db,
+            clear_pings=t.clear_pings,
+            actions=tuple(a.actions),
         )
 
 
@@ -451,11 +529,13 @@ def build_run_setup(sc: Scenario) -> RunSetup:
             seed=s.seed,
             geometry=build_geometry(sc),
             acoustics=build_acoustics(sc),
+            cross_beam_fading=sc.sonar.cross_beam_fading,
             world=build_world(sc, world_rng),
             vehicle=build_vehicle(sc),
             initial_state=build_initial_state(sc),
             mission=build_mission(sc),
             avoider=build_avoider_config(sc),
+            threshold=build_threshold_config(sc),
             duration_s=s.duration_s,
             dynamics_step_s=s.dynamics_step_s,
             hull_radius_m=sc.vehicle.hull_radius_m,

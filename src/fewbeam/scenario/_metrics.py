@@ -18,6 +18,10 @@ Definitions (also in ``docs/scenario-format.md``):
 - **path deviation**: distance from the vehicle to the mission's polyline, from the start
   position through the waypoints (mean and max).
 - **mission_completed** / **completion_time_s**: the guidance reached its last waypoint.
+- **side_reversals**: changes of side between consecutive lateral commands (``left`` /
+  ``right`` while the avoider has control) less than ``REVERSAL_WINDOW_S`` (10 s) apart,
+  so that going round one obstacle by one side counts 0 however often control is taken
+  and released, and dithering between the sides counts every switch.
 """
 
 from __future__ import annotations
@@ -31,9 +35,12 @@ import numpy.typing as npt
 
 from fewbeam.scenario._runner import RunRecord
 
-__all__ = ["in_corridor", "path_deviation_m", "run_metrics"]
+__all__ = ["REVERSAL_WINDOW_S", "in_corridor", "path_deviation_m", "run_metrics", "side_reversals"]
 
 FloatArray = npt.NDArray[np.float64]
+
+#: Lateral commands further apart than this (s) belong to different avoidances.
+REVERSAL_WINDOW_S = 10.0
 
 
 def _body_axes(euler_rad: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
@@ -80,6 +87,22 @@ def path_deviation_m(positions_ned_m: FloatArray, waypoints_ned_m: FloatArray) -
     s = np.clip(np.einsum("nsk,sk->ns", p[:, None, :] - a[None], ab) / denom, 0.0, 1.0)
     closest = a[None] + s[..., None] * ab[None]
     return np.asarray(np.linalg.norm(p[:, None, :] - closest, axis=2).min(axis=1))
+
+
+def side_reversals(times_s: npt.ArrayLike, actions: list[str], takeover: npt.ArrayLike) -> int:
+    """Left-right switches of the avoider's lateral commands (see the module docstring).
+
+    >>> side_reversals([0.0, 0.1, 0.2, 0.3], ["left", "right", "left", "left"], [1, 1, 1, 1])
+    2
+    >>> side_reversals([0.0, 30.0], ["left", "right"], [True, True])
+    0
+    """
+    t = np.asarray(times_s, dtype=np.float64)
+    on = np.asarray(takeover, dtype=np.bool_)
+    lateral = [(float(t[i]), a) for i, a in enumerate(actions) if on[i] and a in ("left", "right")]
+    return sum(
+        a != b and tb - ta <= REVERSAL_WINDOW_S for (ta, a), (tb, b) in itertools.pairwise(lateral)
+    )
 
 
 def _runs(mask: npt.NDArray[np.bool_]) -> list[tuple[int, int]]:
@@ -152,6 +175,7 @@ def run_metrics(record: RunRecord) -> dict[str, Any]:
         if record.completion_time_s is None
         else _num(record.completion_time_s),
         "command_changes": int(sum(a != b for a, b in itertools.pairwise(actions))),
+        "side_reversals": side_reversals(record.ping_time_s, actions, takeover),
         "action_counts": {a: actions.count(a) for a in record.action_names},
         "health_faults": int(sum(not d.health.ok for d in record.decisions)),
     }

@@ -21,6 +21,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import Literal
 
 import numpy as np
 import numpy.typing as npt
@@ -30,6 +31,7 @@ from fewbeam.errors import ConfigError
 from fewbeam.navigation import NavState
 from fewbeam.simulate import PingSimulator, Pose, SonarAcoustics
 from fewbeam.sonar import SonarGeometry
+from fewbeam.threshold import ThresholdAvoider, ThresholdConfig
 from fewbeam.vehicle import (
     AvoidanceHelm,
     LOSGuidance,
@@ -99,6 +101,14 @@ class RunSetup:
         within the sonar's range ahead) counts as a false alarm.
     configuration_json
         The validated configuration, for the run log's provenance.
+    threshold
+        When set, the closed loop flies the hand-written threshold avoider
+        (:class:`fewbeam.threshold.ThresholdAvoider`) with these settings instead of
+        :class:`fewbeam.Avoider`; ``avoider`` then only says where the background comes
+        from (``background``) and names the actions of the records.
+    cross_beam_fading
+        The simulator's fading across beams (:class:`fewbeam.simulate.PingSimulator`):
+        ``"correlated"`` (overlapping beams fade together) or ``"independent"``.
     """
 
     name: str
@@ -119,6 +129,8 @@ class RunSetup:
     navigation_noise: NavigationNoise = field(default_factory=NavigationNoise)
     corridor_half_width_m: float = 10.0
     configuration_json: str = "{}"
+    threshold: ThresholdConfig | None = None
+    cross_beam_fading: Literal["correlated", "independent"] = "correlated"
 
     def __post_init__(self) -> None:
         interval = self.geometry.ping_interval_s
@@ -231,8 +243,14 @@ def run_closed_loop(
     streams = np.random.SeedSequence(setup.seed).spawn(3)
     rng_sonar, rng_vehicle, rng_nav = (np.random.default_rng(s) for s in streams)
     geometry, world = setup.geometry, setup.world
-    simulator = PingSimulator(geometry, setup.acoustics, world)
-    avoider = Avoider(geometry, setup.avoider)
+    simulator = PingSimulator(
+        geometry, setup.acoustics, world, cross_beam_fading=setup.cross_beam_fading
+    )
+    avoider: Avoider | ThresholdAvoider = (
+        Avoider(geometry, setup.avoider)
+        if setup.threshold is None
+        else ThresholdAvoider(geometry, setup.threshold)
+    )
     guidance = LOSGuidance.from_mission(setup.mission, lookahead_m=setup.lookahead_m)
     helm = setup.helm
     helm.reset()
@@ -271,9 +289,16 @@ def run_closed_loop(
         ping = simulator.simulate_ping(pose, t, rng_sonar)
         altitude = world.altitude_m(state.position_ned_m)
         nav = _navigation(state, altitude, setup.navigation_noise, rng_nav)
+        # The helm's plan: the guidance's line and the vehicle's offset from it (a⁰).
+        track = guidance.update(state.position_ned_m)
         active = guidance.active_waypoint
         waypoint = Waypoint(
-            heading_to(state.position_ned_m, active), desired_pitch_to(state.position_ned_m, active)
+            heading_to(state.position_ned_m, active),
+            desired_pitch_to(state.position_ned_m, active),
+            track_heading_rad=track.track_heading_rad,
+            cross_track_m=track.cross_track_m,
+            lookahead_m=guidance.lookahead_m,
+            depth_error_m=track.depth_m - state.depth_m,
         )
         background = simulator.background_db(pose, t) if use_model_background else None
         decision = avoider.step(ping, nav, waypoint, background_db=background)

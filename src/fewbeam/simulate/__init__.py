@@ -9,8 +9,8 @@ the measurement model its expected background (H0). See ``docs/simulator.md``.
 from fewbeam.simulate._config import Pose, SonarAcoustics, rotation_body2ned
 from fewbeam.simulate._counts import CountsConverter
 from fewbeam.simulate._levels import LevelComponents
-from fewbeam.simulate._quadrature import BeamPatterns
 from fewbeam.simulate._simulator import Fluctuation, PingSimulator
+from fewbeam.sonar import BeamPatterns
 
 __all__ = [
     "BeamPatterns",

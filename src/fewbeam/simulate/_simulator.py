@@ -20,24 +20,43 @@ from fewbeam.acoustics import (
 from fewbeam.errors import InputError
 from fewbeam.simulate._config import Pose, SonarAcoustics
 from fewbeam.simulate._counts import CountsConverter
+from fewbeam.simulate._fading import (
+    CROSS_BEAM_FADINGS,
+    FLUCTUATIONS,
+    CrossBeamFading,
+    Fluctuation,
+    RingGram,
+    background_factor,
+    correlated_intensity,
+    edge_grams,
+    ring_gram,
+)
 from fewbeam.simulate._levels import LevelComponents
-from fewbeam.simulate._quadrature import BeamPatterns, Quadrature, beam_quadrature, box_bin_means
-from fewbeam.sonar import Ping, SonarGeometry
+from fewbeam.simulate._quadrature import Quadrature, beam_quadrature, box_bin_means
+from fewbeam.sonar import BeamPatterns, Ping, SonarGeometry
 from fewbeam.world import World
 
-__all__ = ["Fluctuation", "PingSimulator"]
+__all__ = ["CrossBeamFading", "Fluctuation", "PingSimulator"]
 
 FloatArray = npt.NDArray[np.float64]
 
-#: Target fluctuation models of :meth:`PingSimulator.simulate_ping`.
-Fluctuation = Literal["rayleigh", "steady", "swerling1"]
-_FLUCTUATIONS = ("rayleigh", "steady", "swerling1")
+#: A pose's reverberation: seafloor, surface, volume, each ``(n_beams, n_bins)``.
+_Reverberation = tuple[FloatArray, FloatArray, FloatArray]
 
 #: Calm-water floor of the wind speed in the Chapman-Harris fit (m/s), which diverges at 0.
 _CALM_WIND_MPS = 0.5
 
 #: Smallest cosine between a ray and a boundary's normal that still meets the boundary.
 _MIN_COSINE = 1e-6
+
+#: Quantum of a boundary normal's body-frame components for its ring Gram table (about
+#: 1.1°; the table is computed at the rounded normal, so cached or not gives the same ping).
+_RING_NORMAL_QUANTUM = 0.02
+
+#: Memory the correlated-fading caches may hold (bytes): the background factors (by the
+#: reverberation's key) and the ring Gram tables. Large fans keep fewer entries.
+_FACTOR_CACHE_BYTES = 64 * 2**20
+_RING_CACHE_BYTES = 16 * 2**20
 
 
 @dataclass(frozen=True)
@@ -86,6 +105,11 @@ class PingSimulator:
     n_phi, x_fine, dx, coarse_step_deg
         Angular quadrature per beam (see :func:`beam_quadrature`): cells per ring, the extent
         and step of the fine rings in ``x = ka sin θ``, and the coarse ring width.
+    cross_beam_fading
+        ``"correlated"`` (default): beams that overlap fade together, as one scatterer seen
+        by two wide beams does (see :meth:`simulate_ping`). ``"independent"``: every beam
+        and bin fades on its own (the earlier model: cheaper, and unphysical for
+        overlapping beams).
 
     Notes
     -----
@@ -96,6 +120,23 @@ class PingSimulator:
     the computation, and the rounded tuple is the cache key: the result is the same whether
     or not it came from the cache. Noise (boats move) and echoes (targets move) are
     recomputed at every call.
+
+    Correlated fading also caches, by the same key, the Cholesky factor of every bin's
+    background covariance (reverberation and independent noise), computed at the first
+    :meth:`simulate_ping` there (expected levels never need it), so a ping costs one
+    ``(n_bins, 2, n_beams) @ (n_bins, n_beams, n_beams)`` product. The reverberation's
+    cross-beam correlation ``ρ`` comes from each component's footprint. A range window of a
+    plane boundary (seafloor, surface) is a thin ring of directions at one grazing angle
+    around the plane's normal, along which the scattering law and the spreading are
+    constant, so ``ρ`` is the patterns' Gram over that ring: geometry only. It is read per
+    bin, at the exact distance to the plane, from cumulative ring Grams around the normal
+    (:func:`ring_gram`, cached by the normal rounded to 0.02). Beams stacked in elevation
+    see the same ring there (``ρ`` near 1), which no pose-independent overlap gives; the
+    quadrature's per-beam cells cannot give it either (each beam's cells estimate its own
+    row, and the rows disagree enough to break positive definiteness). For the volume,
+    ``ρ`` is the patterns' overlap over the whole sphere (pose-independent; the boundaries'
+    cut of the water column is ignored in ``ρ``, which matters only where their own
+    returns dominate). ``docs/simulator.md`` gives the figures.
 
     Raises
     ------
@@ -127,6 +168,7 @@ class PingSimulator:
         x_fine: float = 11.0,
         dx: float = 0.45,
         coarse_step_deg: float = 6.0,
+        cross_beam_fading: CrossBeamFading = "correlated",
     ) -> None:
         where = "PingSimulator"
         if not isinstance(geometry, SonarGeometry):
@@ -148,6 +190,11 @@ class PingSimulator:
         ):
             if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
                 raise InputError(f"{where}: {name} must be a positive number, got {value!r}")
+        if cross_beam_fading not in CROSS_BEAM_FADINGS:
+            raise InputError(
+                f"{where}: cross_beam_fading must be one of {', '.join(CROSS_BEAM_FADINGS)}, "
+                f"got {cross_beam_fading!r}"
+            )
         self.geometry = geometry
         self.acoustics = acoustics
         self.world = world
@@ -162,9 +209,8 @@ class PingSimulator:
         self._cache_size = cache_size
         self._dq = float(distance_quantum_m)
         self._nq = float(normal_quantum)
-        self._cache: OrderedDict[tuple[int, ...], tuple[FloatArray, FloatArray, FloatArray]] = (
-            OrderedDict()
-        )
+        self.cross_beam_fading: CrossBeamFading = cross_beam_fading
+        self._cache: OrderedDict[tuple[int, ...], _Reverberation] = OrderedDict()
         self._source_intensity = 10.0 ** (acoustics.source_level_db / 10.0)
         n = geometry.n_bins
         self._bin_centres = np.asarray(geometry.bin_centres_m, dtype=np.float64)
@@ -183,6 +229,12 @@ class PingSimulator:
         self._sv_lin = 10.0 ** (
             float(volume_backscatter_db(1.0, world.water.volume_scattering_db)) / 10.0
         )
+        self._volume_gram: FloatArray | None = None  # built at the first correlated ping
+        self._factors: OrderedDict[tuple[int, ...], FloatArray] = OrderedDict()
+        self._rings: OrderedDict[tuple[int, ...], RingGram] = OrderedDict()
+        nb2 = geometry.n_beams**2
+        self._factor_cache_size = min(cache_size, max(1, _FACTOR_CACHE_BYTES // (8 * n * nb2)))
+        self._ring_limit = max(2, _RING_CACHE_BYTES // (8 * 91 * nb2))
 
     # ------------------------------------------------------------------ pose
     def _environment(self, pose: Pose) -> _Environment:
@@ -231,15 +283,17 @@ class PingSimulator:
         return tau, pulse_bins, self.acoustics.bandwidth_for(tau)
 
     # ---------------------------------------------------------- reverberation
-    def _reverberation(
-        self, env: _Environment, surface_normal_body: FloatArray
-    ) -> tuple[FloatArray, FloatArray, FloatArray]:
-        key = (
+    def _key(self, env: _Environment, surface_normal_body: FloatArray) -> tuple[int, ...]:
+        """The reverberation's cache key: the quantised pose inputs (see the class notes)."""
+        return (
             round(env.depth_m / self._dq),
             round(env.floor_distance_m / self._dq),
             *(round(v / self._nq) for v in env.floor_normal_body),
             *(round(float(v) / self._nq) for v in surface_normal_body),
         )
+
+    def _reverberation(self, env: _Environment, surface_normal_body: FloatArray) -> _Reverberation:
+        key = self._key(env, surface_normal_body)
         if self._cache_size:
             hit = self._cache.get(key)
             if hit is not None:
@@ -312,7 +366,7 @@ class PingSimulator:
 
     def _compute_reverberation(
         self, env: _Environment, surface_normal_body: FloatArray
-    ) -> tuple[FloatArray, FloatArray, FloatArray]:
+    ) -> _Reverberation:
         g = self.geometry
         _, pulse_bins, _ = self._geometry_terms(env)
         floor_n = np.array(env.floor_normal_body)
@@ -343,15 +397,80 @@ class PingSimulator:
             a.flags.writeable = False
         return seafloor, surface, volume
 
+    def _background_factor(self, env: _Environment, surface_normal_body: FloatArray) -> FloatArray:
+        """Per-bin factor of the background covariance (see :func:`background_factor`)."""
+        key = self._key(env, surface_normal_body)
+        if self._factor_cache_size:
+            hit = self._factors.get(key)
+            if hit is not None:
+                self._factors.move_to_end(key)
+                return hit
+        g = self.geometry
+        seafloor, surface, volume = self._reverberation(env, surface_normal_body)
+        if self._volume_gram is None:
+            sphere = ring_gram(
+                self.patterns, np.array([1.0, 0.0, 0.0]), theta_max_rad=math.pi, n_rings=180
+            )
+            self._volume_gram = sphere.cumulative[-1]
+        floor_n = np.array(env.floor_normal_body)
+        floor_n /= np.linalg.norm(floor_n)
+        surf_n = surface_normal_body / np.linalg.norm(surface_normal_body)
+        _, pulse_bins, _ = self._geometry_terms(env)
+        # Bin i holds the scatterers whose echo [r, r + L_p] overlaps it: a window of one
+        # bin centred half a pulse before the bin.
+        edges = (self._edges - 0.5 * pulse_bins) * g.bin_length_m
+        grams = np.zeros((3, g.n_bins, g.n_beams, g.n_beams))
+        grams[0] = self._volume_gram
+        for j, (power, normal, h) in enumerate(
+            ((seafloor, floor_n, env.floor_distance_m), (surface, surf_n, env.depth_m)), start=1
+        ):
+            seen = np.flatnonzero(power.any(axis=0))  # bins the boundary reaches
+            if seen.size:
+                first = int(seen[0])
+                grams[j, first:] = edge_grams(self._ring_table(normal), h, edges[first:])
+        powers = np.stack([volume, seafloor, surface])
+        factor = background_factor(powers, grams, self._static_noise(env))
+        if self._factor_cache_size:
+            self._factors[key] = factor
+            if len(self._factors) > self._factor_cache_size:
+                self._factors.popitem(last=False)
+        return factor
+
+    def _ring_table(self, normal_body: FloatArray) -> RingGram:
+        """Ring Gram table around a boundary normal rounded to ``_RING_NORMAL_QUANTUM``."""
+        q = _RING_NORMAL_QUANTUM
+        key = tuple(round(float(v) / q) for v in normal_body)
+        hit = self._rings.get(key)
+        if hit is not None:
+            self._rings.move_to_end(key)
+            return hit
+        table = ring_gram(self.patterns, np.array(key, dtype=np.float64) * q)
+        self._rings[key] = table
+        if len(self._rings) > self._ring_limit:
+            self._rings.popitem(last=False)
+        return table
+
     # ------------------------------------------------------------------ noise
     def _noise(self, pose: Pose, t_s: float, env: _Environment) -> FloatArray:
         """Noise intensity per beam (µPa²), shape ``(n_beams,)``."""
+        out: FloatArray = self._static_noise(env) + self._boat_noise(pose, t_s, env).sum(axis=0)
+        return out
+
+    def _static_noise(self, env: _Environment) -> FloatArray:
+        """Ambient (isotropic, through the DI) and receiver noise per beam (µPa²)."""
+        _, _, bandwidth = self._geometry_terms(env)
+        band = 10.0 * math.log10(bandwidth)
+        out = 10.0 ** ((self._ambient_db_per_hz + band - self.patterns.directivity_index_db) / 10.0)
+        out = out + 10.0 ** ((self.acoustics.self_noise_db_per_hz + band) / 10.0)
+        return np.asarray(out, dtype=np.float64)
+
+    def _boat_noise(self, pose: Pose, t_s: float, env: _Environment) -> FloatArray:
+        """Noise of each boat under way per beam (µPa²), shape ``(n_heard, n_beams)``."""
         _, _, bandwidth = self._geometry_terms(env)
         band = 10.0 * math.log10(bandwidth)
         f = self.acoustics.frequency_hz
-        out = 10.0 ** ((self._ambient_db_per_hz + band - self.patterns.directivity_index_db) / 10.0)
-        out = out + 10.0 ** ((self.acoustics.self_noise_db_per_hz + band) / 10.0)
         r_t = pose.body2ned.T
+        heard = []
         for boat in self.world.boats:
             if not boat.active_at(t_s):
                 continue
@@ -360,8 +479,10 @@ class PingSimulator:
             u = (r_t @ v) / max(dist, 1e-9)
             b = self.patterns.one_way(u[None, :])[:, 0]
             tl = float(transmission_loss_db(dist, env.absorption_db_per_m))
-            out = out + b * 10.0 ** ((boat.source_spectral_level_db(f) + band - tl) / 10.0)
-        return np.asarray(out, dtype=np.float64)
+            heard.append(b * 10.0 ** ((boat.source_spectral_level_db(f) + band - tl) / 10.0))
+        if not heard:
+            return np.zeros((0, self.geometry.n_beams))
+        return np.asarray(heard, dtype=np.float64)
 
     # ----------------------------------------------------------------- echoes
     def _echoes(self, pose: Pose, t_s: float, env: _Environment) -> FloatArray:
@@ -471,11 +592,18 @@ class PingSimulator:
             raise InputError(
                 f"simulate_ping: rng must be a numpy.random.Generator, got {type(rng).__name__}"
             )
-        if target_fluctuation not in _FLUCTUATIONS:
+        if target_fluctuation not in FLUCTUATIONS:
             raise InputError(
-                f"simulate_ping: target_fluctuation must be one of {', '.join(_FLUCTUATIONS)}, "
+                f"simulate_ping: target_fluctuation must be one of {', '.join(FLUCTUATIONS)}, "
                 f"got {target_fluctuation!r}"
             )
+        if self.cross_beam_fading == "correlated":
+            env = self._environment(pose)
+            surf_n = pose.body2ned.T @ np.array([0.0, 0.0, -1.0])
+            factor = self._background_factor(env, surf_n)
+            echoes = self._echoes(pose, t, env)
+            boats = self._boat_noise(pose, t, env)
+            return correlated_intensity(factor, echoes, boats, target_fluctuation, rng)
         per_target, echo, seafloor, surface, volume, noise = self._parts(pose, t, True)
         background = seafloor + surface + volume + noise
         shape = background.shape
@@ -503,16 +631,32 @@ class PingSimulator:
     ) -> Ping:
         """One simulated ping: expected levels, then fading.
 
-        Fading models (one independent sample per bin, since the bin lasts one pulse and
-        the receiver bandwidth is about ``1 / τ``):
+        Each beam b and bin k receives a complex amplitude, and the ping is its power:
 
-        - ``"rayleigh"`` (default): the whole sample is exponential in intensity with mean
-          the expected total (Rayleigh envelope; a Swerling-2-like target fluctuating from
-          sample to sample). This is the measurement model's exponential likelihood.
-        - ``"steady"``: a non-fluctuating echo plus circular Gaussian background (Rician
-          envelope).
-        - ``"swerling1"``: each target's echo power is exponential from ping to ping, constant
-          within the ping, plus circular Gaussian background.
+            s_bk = Σ_t sqrt(E_btk) a_tk + r_bk + n_bk,    I_bk = |s_bk|²,
+
+        one independent sample per bin (the bin lasts one pulse and the receiver bandwidth
+        is about ``1 / τ``), so the mean is :meth:`expected_levels` in every model.
+
+        With ``cross_beam_fading="correlated"`` (the default), target t has one amplitude
+        ``a_tk`` per bin shared by every beam, which sees it through its own two-way gain
+        (in ``E_btk``): a point target's echo rises and falls in all beams at once.
+        Reverberation ``r_k`` is circular complex Gaussian across the beams with covariance
+        ``C[b, c] = ρ_bc sqrt(R_b R_c)``, ``ρ`` the beams' two-way amplitude overlap over the
+        scatterers (see the class notes); a boat is a point source with one amplitude per bin
+        shared by the beams; receiver and ambient noise ``n_bk`` are independent. With
+        ``"independent"``, every beam and bin is drawn on its own.
+
+        Target fluctuation, ``a``:
+
+        - ``"rayleigh"`` (default): ``CN(0, 1)`` per target and bin, a Swerling-2-like target
+          fluctuating from sample to sample; each sample is then exponential in intensity
+          with mean the expected total (Rayleigh envelope), the measurement model's
+          exponential likelihood.
+        - ``"steady"``: ``|a| = 1`` with a random phase, a non-fluctuating echo in circular
+          Gaussian background (Rician envelope).
+        - ``"swerling1"``: ``CN(0, 1)`` once per target and ping (exponential power from ping
+          to ping, constant within the ping and across bins).
 
         Parameters
         ----------
@@ -573,5 +717,7 @@ class PingSimulator:
         return self._geometry_terms(self._environment(_check_pose(pose, "pulse_length_s")))[0]
 
     def clear_cache(self) -> None:
-        """Forget the cached reverberation."""
+        """Forget the cached reverberation (and correlated fading's factors and ring tables)."""
         self._cache.clear()
+        self._factors.clear()
+        self._rings.clear()

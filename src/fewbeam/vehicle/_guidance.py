@@ -79,6 +79,8 @@ class GuidanceOutput:
         Cross-track error ``e`` of the active segment (m, positive to starboard of the path).
     finished
         Whether the last waypoint has been reached.
+    track_heading_rad
+        Heading ``π_p`` of the active segment (rad), the line the guidance steers back to.
     """
 
     heading_rad: float
@@ -86,6 +88,7 @@ class GuidanceOutput:
     waypoint_index: int
     cross_track_m: float
     finished: bool
+    track_heading_rad: float = 0.0
 
 
 class LOSGuidance:
@@ -229,6 +232,7 @@ class LOSGuidance:
             waypoint_index=self._index,
             cross_track_m=e,
             finished=self._finished,
+            track_heading_rad=pi_p,
         )
 
     def setpoints(self, state: VehicleState) -> Setpoints:

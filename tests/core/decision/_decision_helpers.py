@@ -46,11 +46,22 @@ def paper_2x2() -> tuple[PolarGrid, PolarGrid]:
     return PolarGrid.pair_from_geometry(SonarGeometry.paper_9beam())
 
 
+#: The paper's takeover rule: memoryless, released at the tolerance, a⁰ = hold heading.
+PAPER_RULE: dict[str, object] = {
+    "hold_min_decisions": 0,
+    "release_factor": 1.0,
+    "commit_side": False,
+    "a0": "hold_heading",
+}
+
+
 @functools.cache
 def paper_maker(kind: str, **overrides: object) -> DecisionMaker:
-    """A DecisionMaker on the paper grids (cached: operators are built once per speed)."""
+    """A DecisionMaker on the paper grids with the paper's rule (cached: operators are
+    built once per speed; the rule keeps no state from one choice to the next)."""
     grids = paper_3d() if kind == "3d" else paper_2x2()
-    return DecisionMaker(grids, DecisionConfig(**overrides), np.random.default_rng(0))  # type: ignore[arg-type]
+    cfg = DecisionConfig(**{**PAPER_RULE, **overrides})  # type: ignore[arg-type]
+    return DecisionMaker(grids, cfg, np.random.default_rng(0))
 
 
 def empty_maps(grids: tuple[PolarGrid, ...], prior: float = PRIOR) -> list[np.ndarray]:

@@ -25,8 +25,8 @@ def _oracle(
     """P_k = mean over trajectories of 1 - prod over swept cells of (1 - w_i p), by loops.
 
     Swept cells are taken per grid from ``swept_cell_operator`` (checked against a dense
-    sampler elsewhere); which action is scored on which grid, the centre-sector rule and
-    the weights are re-derived here from their definitions.
+    sampler elsewhere); which action is scored on which grid, the centre-sector rule, the
+    blanking range and the weights are re-derived here from their definitions.
     """
     cfg = dm.config
     step_m = min(0.5 * _bin(dm.grids[0]), 0.5 * cfg.tube_radius_m)
@@ -51,6 +51,8 @@ def _oracle(
                     kk, i = divmod(rest, g.n_r)
                     if g.kind == "vertical" and action == "straight" and _is_centre(dm, kk):
                         continue  # counted on the horizontal map
+                    if g.range_edges_m[i + 1] <= cfg.blanking_m:
+                        continue  # inside the blanking range: never swept
                     w = (n_r - i * cfg.c_d) / n_r
                     survive *= 1.0 - w * p[j, kk, i]
             total += 1.0 - survive

@@ -325,7 +325,7 @@ def test_hysteresis_hold_and_release_band() -> None:
     assert not dm.choose(_ahead("3d", p_mid), SPEED).takeover
 
 
-def test_default_rule_is_memoryless() -> None:
+def test_paper_rule_is_memoryless() -> None:
     dm = _with("3d")
     dm.reset()
     assert dm.choose(_ahead("3d", 0.9), SPEED).takeover

@@ -1,0 +1,354 @@
+"""The decision's trajectory model fitted to the actions a vehicle held in a record."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from types import MappingProxyType
+
+import numpy as np
+import numpy.typing as npt
+
+from fewbeam.decision import TrajectoryModel
+from fewbeam.errors import InputError
+from fewbeam.vehicle._response_fit import (
+    MAX_PITCH_RAD,
+    Segment,
+    fit_pitch,
+    fit_yaw,
+    peak_rate_rps,
+    pitch_command,
+)
+from fewbeam.vehicle._state import wrap_angle_rad
+from fewbeam.vehicle._step_response import check_number
+
+__all__ = ["TrajectoryFit", "fit_held_manoeuvres", "held_segments"]
+
+FloatArray = npt.NDArray[np.float64]
+
+_TURNS = {"right": 1.0, "left": -1.0}
+_CLIMBS = {"up": 1.0, "down": -1.0}
+
+
+@dataclass(frozen=True, eq=False)
+class TrajectoryFit:
+    """A trajectory model fitted to a record, with where each number came from.
+
+    Attributes
+    ----------
+    model
+        The fitted model.
+    notes
+        For each :class:`~fewbeam.decision.TrajectoryModel` field, how it was obtained
+        (fitted from what, or the default and why).
+    n_turns, n_climbs, n_holds
+        Held ``left``/``right``, ``up``/``down`` and ``straight`` segments used.
+    turn_s, climb_s, hold_s
+        Their total durations (s).
+    course_rms_rad, flight_path_rms_rad
+        RMS error of the fitted course and flight-path angle over the segments (rad;
+        NaN when there was nothing to fit).
+    """
+
+    model: TrajectoryModel
+    notes: Mapping[str, str] = field(default_factory=dict)
+    n_turns: int = 0
+    n_climbs: int = 0
+    n_holds: int = 0
+    turn_s: float = 0.0
+    climb_s: float = 0.0
+    hold_s: float = 0.0
+    course_rms_rad: float = math.nan
+    flight_path_rms_rad: float = math.nan
+
+
+def _column(name: str, value: npt.ArrayLike | None, n: int) -> FloatArray:
+    if value is None:
+        return np.full(n, np.nan)
+    arr = np.asarray(value, dtype=np.float64)
+    if arr.shape != (n,):
+        raise InputError(f"fit_held_manoeuvres: {name} must have shape ({n},), got {arr.shape}")
+    return arr
+
+
+def held_segments(
+    action: Sequence[str], takeover: npt.ArrayLike, t_s: FloatArray, min_duration_s: float
+) -> list[tuple[str, int, int]]:
+    """``(action, first, last)`` sample indices of every action held during a takeover.
+
+    A segment runs from the sample where the action began to the first sample after it
+    (the state the last held interval led to), and lasts at least ``min_duration_s``.
+    """
+    tk = np.asarray(takeover, dtype=bool)
+    n = len(action)
+    out = []
+    i = 0
+    while i < n:
+        if not tk[i]:
+            i += 1
+            continue
+        j = i
+        while j < n and tk[j] and action[j] == action[i]:
+            j += 1
+        last = min(j, n - 1)
+        if t_s[last] - t_s[i] >= min_duration_s - 1e-9:
+            out.append((action[i], i, last))
+        i = j
+    return out
+
+
+def fit_held_manoeuvres(
+    t_s: npt.ArrayLike,
+    heading_rad: npt.ArrayLike,
+    pitch_rad: npt.ArrayLike,
+    speed_mps: npt.ArrayLike,
+    action: Sequence[str],
+    takeover: npt.ArrayLike,
+    *,
+    sway_mps: npt.ArrayLike | None = None,
+    heave_mps: npt.ArrayLike | None = None,
+    yaw_rate_rps: npt.ArrayLike | None = None,
+    min_duration_s: float = 2.0,
+    max_start_rate_rps: float = math.radians(2.0),
+    max_start_pitch_rad: float = math.radians(5.0),
+    source: str = "the record",
+) -> TrajectoryFit:
+    """Fit the decision's trajectory model to the actions a vehicle held in a record.
+
+    Every run of one action held while the avoider had control, lasting at least
+    ``min_duration_s`` and starting from steady flight, is a segment: ``left``/``right``
+    turns (mirrored onto ``right``), ``up``/``down`` climbs (onto ``up``), and ``straight``
+    holds. Steady means a course rate (for turns and holds) and a climb rate (for climbs
+    and holds) of at most ``max_start_rate_rps`` and a climb angle of at most
+    ``max_start_pitch_rad`` (climbs and holds) at the start: the model's first-order lags
+    have no state for the fins, the sideslip or the autopilot's integrators, and an
+    action that follows another manoeuvre starts from all of them. Turns are fitted on the
+    course ``ψ + atan2(v, u)`` from each segment's initial course rate (the yaw rate);
+    climbs on the flight-path angle ``θ − atan2(w, u)``; both pooled over the segments
+    (the same fits as :func:`trajectory_model_from_vehicle`). The spreads are the sample
+    standard deviations of the per-segment commands (two segments or more), the RMS
+    heading- and depth-keeping rates of the ``straight`` holds and the relative standard
+    deviation of the speed over all held samples. What the record cannot give keeps the
+    :class:`~fewbeam.decision.TrajectoryModel` default, and the notes say so.
+
+    Parameters
+    ----------
+    t_s
+        Sample times, one per decision (s), shape ``(n,)``, increasing.
+    heading_rad, pitch_rad
+        Heading ψ and pitch θ at each sample (rad), ``(n,)``.
+    speed_mps
+        Surge u through the water (m/s), ``(n,)``.
+    action, takeover
+        The commanded action and whether the avoider had control at each sample.
+    sway_mps, heave_mps
+        Sway v and heave w (m/s), ``(n,)``, for the sideslip and the angle of attack;
+        missing or NaN: taken as zero.
+    yaw_rate_rps
+        Yaw rate r (rad/s), ``(n,)``, for the course rate at the start of a turn; missing or
+        NaN: the course's difference over the sample before the start (0 at the first).
+    min_duration_s
+        Shortest segment used (s).
+    max_start_rate_rps, max_start_pitch_rad
+        Steady flight at a segment's start (rad/s, rad).
+    source
+        What the record is (a file name), for messages and notes.
+
+    Returns
+    -------
+    TrajectoryFit
+
+    Raises
+    ------
+    InputError
+        Arrays of different lengths, or no held turn and no held climb to fit from (the
+        message names the source and what is missing).
+
+    Examples
+    --------
+    >>> t = np.arange(61) * 0.1
+    >>> r = np.radians(6.0) * (t - (1 - np.exp(-t)))
+    >>> fit = fit_held_manoeuvres(t, r, 0 * t, 1.5 + 0 * t, ["right"] * 61, [True] * 61)
+    >>> round(math.degrees(fit.model.turn_rate_rps), 2), round(fit.model.yaw_tau_s, 2)
+    (6.0, 1.0)
+    """
+    where = "fit_held_manoeuvres"
+    t = np.asarray(t_s, dtype=np.float64)
+    if t.ndim != 1 or t.size == 0 or not np.isfinite(t).all() or np.any(np.diff(t) <= 0):
+        raise InputError(f"{where}: t_s must be a non-empty, finite, increasing 1-D array")
+    n = t.size
+    psi = _column("heading_rad", heading_rad, n)
+    theta = _column("pitch_rad", pitch_rad, n)
+    u = _column("speed_mps", speed_mps, n)
+    v = np.nan_to_num(_column("sway_mps", sway_mps, n))
+    w = np.nan_to_num(_column("heave_mps", heave_mps, n))
+    r = _column("yaw_rate_rps", yaw_rate_rps, n)
+    acts = tuple(str(a) for a in action)
+    tk = np.asarray(takeover, dtype=bool)
+    if len(acts) != n or tk.shape != (n,):
+        raise InputError(f"{where}: action and takeover must have {n} entries, like t_s")
+    min_s = check_number(min_duration_s, "min_duration_s", where)
+    u_safe = np.where(u > 0.0, u, np.nan)
+    course = psi + np.arctan2(v, u_safe)
+    gamma = theta - np.arctan2(w, u_safe)
+    max_rate = check_number(max_start_rate_rps, "max_start_rate_rps", where)
+    max_pitch = check_number(max_start_pitch_rad, "max_start_pitch_rad", where)
+    turns: list[Segment] = []
+    climbs: list[Segment] = []
+    holds: list[tuple[Segment, Segment]] = []
+    speeds: list[FloatArray] = []
+    n_missing = n_unsteady = 0
+    held = held_segments(acts, tk, t, min_s)
+    for name, i, j in held:
+        sl = slice(i, j + 1)
+        if name not in _TURNS and name not in _CLIMBS and name != "straight":
+            continue
+        if not (np.isfinite(course[sl]).all() and np.isfinite(gamma[sl]).all()):
+            n_missing += 1
+            continue
+        tt = t[sl] - t[i]
+        chi = np.unwrap(course[sl]) - course[i]
+        gam = gamma[sl] - gamma[i]
+        back = i > 0 and math.isfinite(course[i - 1]) and math.isfinite(gamma[i - 1])
+        dt_back = float(t[i] - t[i - 1]) if i > 0 else 1.0
+        if math.isfinite(r[i]):
+            rate0 = float(r[i])
+        else:
+            rate0 = float(wrap_angle_rad(course[i] - course[i - 1]) / dt_back) if back else 0.0
+        climb0 = float(gamma[i] - gamma[i - 1]) / dt_back if back else 0.0
+        # The model starts from steady flight (a first-order lag has no other state), so
+        # a segment that starts in the middle of another manoeuvre is left out.
+        turn_steady = abs(rate0) <= max_rate
+        climb_steady = abs(climb0) <= max_rate and abs(float(gamma[i])) <= max_pitch
+        if name in _TURNS and turn_steady:
+            sign = _TURNS[name]
+            turns.append(Segment(tt, sign * chi, sign * rate0))
+        elif name in _CLIMBS and climb_steady:
+            climbs.append(Segment(tt, _CLIMBS[name] * gam))
+        elif name == "straight" and turn_steady and climb_steady:
+            holds.append((Segment(tt, chi, rate0), Segment(tt, gam)))
+        else:
+            n_unsteady += 1
+            continue
+        speeds.append(u[sl])
+    if not turns and not climbs:
+        found = [f"{len(held)} action(s) held at least {min_s:g} s"]
+        if holds:
+            found.append(f"{len(holds)} of them 'straight'")
+        if n_unsteady:
+            found.append(
+                f"{n_unsteady} starting in another manoeuvre (rate above "
+                f"{math.degrees(max_rate):g} deg/s or climb angle above "
+                f"{math.degrees(max_pitch):g} deg)"
+            )
+        if n_missing:
+            found.append(f"{n_missing} with missing navigation")
+        raise InputError(
+            f"{source}: no held manoeuvre to fit a trajectory model from: needs a 'left' or "
+            f"'right' turn, or an 'up' or 'down' climb, held at least {min_s:g} s from "
+            f"steady flight while the avoider had control; found {', '.join(found)}"
+        )
+    return _fit_segments(turns, climbs, holds, np.concatenate(speeds), source)
+
+
+def _fit_segments(
+    turns: list[Segment],
+    climbs: list[Segment],
+    holds: list[tuple[Segment, Segment]],
+    speeds: FloatArray,
+    source: str,
+) -> TrajectoryFit:
+    default = TrajectoryModel()
+    values: dict[str, float] = {}
+    notes: dict[str, str] = {}
+
+    def duration(segs: Sequence[Segment]) -> float:
+        return float(sum(s.t_s[-1] for s in segs))
+
+    def spread(per: FloatArray, name: str, what: str) -> None:
+        if len(per) >= 2:
+            values[name] = float(np.std(per, ddof=1))
+            notes[name] = f"std of {len(per)} {what} segments"
+        else:
+            notes[name] = f"default: one {what} segment gives no spread"
+
+    course_rms = flight_rms = math.nan
+    problems: list[str] = []
+
+    def identified(segs: Sequence[Segment], tau: float, command: float, what: str) -> bool:
+        longest = max(float(s.t_s[-1]) for s in segs)
+        if tau > 0.5 * longest or not 0.0 < command < MAX_PITCH_RAD * 0.999:
+            problems.append(
+                f"{what}: fitted lag {tau:.3g} s for a longest segment of {longest:.3g} s"
+            )
+            return False
+        return True
+
+    r_c, tau_y = default.turn_rate_rps, default.yaw_tau_s
+    fitted_turn = False
+    if turns:
+        r_fit, tau_fit, per_r, rms = fit_yaw(turns)
+        fitted_turn = identified(turns, tau_fit, min(r_fit, 1.0), "turns")
+        if fitted_turn:
+            r_c, tau_y, course_rms = r_fit, tau_fit, rms
+            values["turn_rate_rps"], values["yaw_tau_s"] = r_c, tau_y
+            what = f"{len(turns)} turn segment(s), {duration(turns):.1f} s"
+            notes["turn_rate_rps"] = notes["yaw_tau_s"] = f"fitted to {what}"
+            spread(per_r, "turn_rate_std_rps", "turn")
+    if not fitted_turn:
+        why = "turns too short to fit" if turns else f"no held turn in {source}"
+        for name in ("turn_rate_rps", "yaw_tau_s", "turn_rate_std_rps"):
+            notes[name] = f"default: {why}"
+    u_mean = float(np.nanmean(speeds))
+    cap = max(r_c, peak_rate_rps(climbs))
+    values["min_turn_radius_m"] = u_mean / cap
+    notes["min_turn_radius_m"] = f"mean speed {u_mean:.3g} m/s / the larger of turn and climb rates"
+    tau_p = default.pitch_tau_s
+    fitted_climb = False
+    if climbs:
+        th_fit, tau_fit, per_th, rms = fit_pitch(climbs, cap)
+        fitted_climb = identified(climbs, tau_fit, th_fit, "climbs")
+        if fitted_climb:
+            tau_p, flight_rms = tau_fit, rms
+            values["pitch_rad"], values["pitch_tau_s"] = th_fit, tau_p
+            what = f"{len(climbs)} climb segment(s), {duration(climbs):.1f} s"
+            notes["pitch_rad"] = notes["pitch_tau_s"] = f"fitted to {what}"
+            spread(per_th, "pitch_std_rad", "climb")
+    if not fitted_climb:
+        why = "climbs too short to fit" if climbs else f"no held climb in {source}"
+        for name in ("pitch_rad", "pitch_tau_s", "pitch_std_rad"):
+            notes[name] = f"default: {why}"
+    if not fitted_turn and not fitted_climb:
+        raise InputError(
+            f"{source}: the held manoeuvres are too short to fit a trajectory model from "
+            f"({'; '.join(problems)}): a first-order lag needs a segment at least twice "
+            "as long as the lag"
+        )
+    if holds:
+        hr = [fit_yaw([c], tau_y)[0] for c, _ in holds]
+        hth = [pitch_command([g], tau_p, cap) for _, g in holds]
+        values["hold_yaw_rate_std_rps"] = float(np.sqrt(np.mean(np.square(hr))))
+        values["hold_pitch_std_rad"] = float(np.sqrt(np.mean(np.square(hth))))
+        notes["hold_yaw_rate_std_rps"] = notes["hold_pitch_std_rad"] = (
+            f"RMS of {len(holds)} held 'straight' segment(s)"
+        )
+    else:
+        for name in ("hold_yaw_rate_std_rps", "hold_pitch_std_rad"):
+            notes[name] = f"default: no held 'straight' in {source}"
+    values["speed_rel_std"] = min(float(np.nanstd(speeds) / u_mean), 0.99)
+    notes["speed_rel_std"] = f"relative std of the speed over {speeds.size} held samples"
+    for name in ("min_control_speed_mps", "full_control_speed_mps"):
+        notes[name] = "default: not identifiable at one speed"
+    return TrajectoryFit(
+        model=TrajectoryModel(**values),
+        notes=MappingProxyType(notes),
+        n_turns=len(turns),
+        n_climbs=len(climbs),
+        n_holds=len(holds),
+        turn_s=duration(turns),
+        climb_s=duration(climbs),
+        hold_s=duration([c for c, _ in holds]),
+        course_rms_rad=course_rms,
+        flight_path_rms_rad=flight_rms,
+    )

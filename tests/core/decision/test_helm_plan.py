@@ -1,0 +1,164 @@
+"""a⁰ as the helm's own plan, the side commitment and the blanking range (issue 12)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import numpy.typing as npt
+import pytest
+from _decision_helpers import empty_maps, paper_2x2, paper_3d
+
+from fewbeam.decision import DecisionConfig, DecisionMaker, HelmPlan
+from fewbeam.decision._trajectory import ACTIONS, TrajectoryEnsemble, TrajectoryModel
+from fewbeam.errors import ConfigError
+
+SPEED = 1.5
+
+
+def _maker(**kw: object) -> DecisionMaker:
+    cfg = DecisionConfig(n_trajectories=8, **kw)  # type: ignore[arg-type]
+    return DecisionMaker(paper_3d(), cfg, np.random.default_rng(0))
+
+
+def _block(maps: list[npt.NDArray[np.float64]], j: int, bins: slice, p: float = 0.95) -> None:
+    maps[0][j, 2, bins] = p  # azimuth sector j, centre elevation
+
+
+def test_plan_on_its_line_flies_straight() -> None:
+    ens = TrajectoryEnsemble.sample(TrajectoryModel(), ACTIONS, 6, np.random.default_rng(1))
+    plan = ens.plan_at_speed(
+        SPEED, horizon_s=10.0, step_m=0.1, track_yaw_rad=0.0, cross_track_m=0.0,
+        lookahead_m=10.0, pitch_cmd_rad=0.0,
+    )  # fmt: skip
+    nominal = plan.points_m[0, 0]
+    assert np.abs(nominal[:, 1]).max() < 1e-9  # the nominal draw: no heading noise
+    assert nominal[-1, 0] == pytest.approx(SPEED * 10.0, rel=1e-3)
+
+
+def test_plan_returns_to_the_line_at_the_turn_rate_limit() -> None:
+    """5 m to starboard of a line pointing 30 deg to port: the helm heads back to it."""
+    model = TrajectoryModel()
+    ens = TrajectoryEnsemble.sample(model, ACTIONS, 4, np.random.default_rng(2))
+    ts = ens.plan_at_speed(
+        SPEED, horizon_s=30.0, step_m=0.1, track_yaw_rad=math.radians(-30.0), cross_track_m=5.0,
+        lookahead_m=10.0, pitch_cmd_rad=0.0,
+    )  # fmt: skip
+    path = ts.points_m[0, 0]
+    # Cross-track of the line through (0, 5 m to port of the vehicle... ) in body axes:
+    chi = math.radians(-30.0)
+    normal = np.array([-math.sin(chi), math.cos(chi)])
+    e = 5.0 + path[:, :2] @ normal
+    assert abs(e[-1]) < 0.5  # back on the line
+    assert ts.final_yaw_rad[0, 0] == pytest.approx(chi, abs=math.radians(3.0))
+    yaw_rate = np.diff(np.unwrap(np.arctan2(np.diff(path[:, 1]), np.diff(path[:, 0])))) / np.diff(
+        ts.t_s[1:]
+    )
+    assert np.abs(yaw_rate).max() <= model.turn_rate_rps * 1.05
+
+
+def test_takeover_is_judged_on_the_plan() -> None:
+    """The course held is clear, but the helm's way back to its line crosses an echo."""
+    maps = empty_maps(paper_3d())
+    _block(maps, 0, slice(35, 70))  # H-2, 8-16 m
+    back = HelmPlan(math.radians(-40.0), 6.0, 10.0)  # line to port, the vehicle 6 m right of it
+    paper = _maker(a0="hold_heading").choose(tuple(maps), SPEED, (0.0, 0.0), plan=back)
+    assert paper.collision_probability["straight"] < 0.1
+    assert not paper.takeover  # the paper's a⁰ holds the heading: no danger seen
+    dm = _maker()
+    res = dm.choose(tuple(maps), SPEED, (0.0, 0.0), plan=back)
+    assert res.plan_collision_probability > 0.5
+    assert res.takeover
+    assert res.action != "left"
+
+
+def test_control_returns_only_when_the_way_back_is_clear() -> None:
+    dm = _maker(hold_min_decisions=0)
+    blocked = empty_maps(paper_3d())
+    _block(blocked, 0, slice(35, 70))
+    back = HelmPlan(math.radians(-40.0), 6.0, 10.0)
+    assert dm.choose(tuple(blocked), SPEED, (0.0, 0.0), plan=back).takeover
+    # Straight ahead is clear all along; while the way back is blocked, control stays.
+    for _ in range(5):
+        res = dm.choose(tuple(blocked), SPEED, (0.0, 0.0), plan=back)
+        assert res.collision_probability["straight"] < 0.1
+        assert res.takeover
+    clear = empty_maps(paper_3d())
+    assert not dm.choose(tuple(clear), SPEED, (0.0, 0.0), plan=back).takeover
+
+
+def test_release_needs_the_risk_below_the_release_band() -> None:
+    dm = _maker(hold_min_decisions=0, release_factor=0.3, a0="hold_heading")
+    maps = empty_maps(paper_3d())
+    _block(maps, 2, slice(40, 44), 0.9)
+    assert dm.choose(tuple(maps), SPEED).takeover
+    half = empty_maps(paper_3d())
+    _block(half, 2, slice(40, 44), 0.02)  # P(straight) between 0.03 and 0.1
+    res = dm.choose(tuple(half), SPEED)
+    assert 0.03 < res.collision_probability["straight"] < 0.1
+    assert res.takeover
+
+
+def test_commitment_keeps_the_first_side() -> None:
+    """With an echo dead ahead, left and right are equals; once left is taken, a map that
+    slightly favours right does not flip the avoider to it."""
+    dm = _maker(actions=("straight", "left", "right"), hold_min_decisions=0)
+    maps = empty_maps(paper_3d())
+    _block(maps, 2, slice(40, 44), 0.9)
+    _block(maps, 3, slice(40, 44), 0.3)  # a little to starboard: left is better
+    first = dm.choose(tuple(maps), SPEED)
+    assert first.action == "left"
+    flipped = empty_maps(paper_3d())
+    _block(flipped, 2, slice(40, 44), 0.9)
+    _block(flipped, 1, slice(44, 48), 0.05)  # now a trace to port: right looks better
+    res = dm.choose(tuple(flipped), SPEED)
+    assert res.best_action == "right"
+    assert res.action == "left"
+    assert res.side_reversals == 0
+    free = DecisionMaker(
+        paper_3d(),
+        DecisionConfig(n_trajectories=8, actions=("straight", "left", "right"), commit_side=False,
+                       hold_min_decisions=0),
+        np.random.default_rng(0),
+    )  # fmt: skip
+    free.choose(tuple(maps), SPEED)
+    assert free.choose(tuple(flipped), SPEED).action == "right"
+
+
+def test_a_blocked_committed_side_may_reverse_once_counted() -> None:
+    dm = _maker(actions=("straight", "left", "right"), hold_min_decisions=0)
+    maps = empty_maps(paper_3d())
+    _block(maps, 2, slice(40, 44), 0.9)
+    _block(maps, 3, slice(40, 44), 0.3)
+    assert dm.choose(tuple(maps), SPEED).action == "left"
+    wall = empty_maps(paper_3d())
+    _block(wall, 2, slice(40, 44), 0.9)
+    for j in (0, 1):
+        _block(wall, j, slice(20, 60), 0.95)  # a wall to port
+    res = dm.choose(tuple(wall), SPEED)
+    assert res.action == "right"
+    assert res.side_reversals == 1
+
+
+def test_blanking_range_is_never_swept() -> None:
+    """Near-field cells every trajectory starts in cannot tell actions apart: not swept."""
+    maps = empty_maps(paper_2x2())
+    maps[0][4, 0, 2:4] = 0.9  # H+2, 0.5-0.9 m
+    res = DecisionMaker(
+        paper_2x2(), DecisionConfig(n_trajectories=4), np.random.default_rng(0)
+    ).choose(tuple(maps), SPEED)
+    assert not res.takeover
+    old = DecisionMaker(
+        paper_2x2(), DecisionConfig(n_trajectories=4, blanking_m=0.0), np.random.default_rng(0)
+    ).choose(tuple(maps), SPEED)
+    assert old.collision_probability["straight"] == pytest.approx(old.collision_probability["left"])
+    assert old.takeover
+
+
+def test_bad_settings_are_named() -> None:
+    with pytest.raises(ConfigError, match="a0"):
+        DecisionConfig(a0="reactive")  # type: ignore[arg-type]
+    with pytest.raises(ConfigError, match="commit_side"):
+        DecisionConfig(commit_side=1)  # type: ignore[arg-type]
+    with pytest.raises(ConfigError, match="blanking_m"):
+        DecisionConfig(blanking_m=-1.0)
