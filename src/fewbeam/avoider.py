@@ -162,8 +162,8 @@ class AvoiderConfig:
     background_dilation_bins
         Next to a step of more than 3 dB in range, the estimated background the
         likelihood reads is the largest estimate within this many bins
-        (:func:`~fewbeam.measurement.dilated_background_db`; 0: off). The boundaries' returns rise by
-        10 dB and more within a bin where a beam's sidelobe meets the surface or the
+        (:func:`~fewbeam.measurement.dilated_background_db`; 0: off). The boundaries'
+        returns rise by 10 dB and more within a bin where a beam's sidelobe meets the surface or the
         bottom at normal incidence, and the vehicle's depth jitter of a few centimetres
         moves that step by a bin from ping to ping; the estimate, a median over seconds,
         sits between the two levels, and the bins at the step would read the lit ping as
