@@ -164,8 +164,9 @@ def replay_command(
     With ``boat_noise_rejection`` every sensitivity is replayed without rejection and a
     second time with ``boat_noise_rejection = true`` (rejection is on by default); with
     ``adaptive_sensitivity`` one more setting derives Δ per beam from the data
-    (``adaptive_sensitivity = true``), so the summary and the figures show each effect beside the plain settings. Explicit ``--set`` values of the
-    same keys apply to every setting instead.
+    (``adaptive_sensitivity = true``), so the summary and the figures show each effect
+    beside the plain settings. Explicit ``--set`` values of the same keys apply to every
+    setting instead.
 
     Parameters
     ----------
