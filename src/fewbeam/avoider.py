@@ -262,7 +262,8 @@ class AvoiderConfig:
         Per-beam evidence (``measurement.attribution = "per_beam"``), ``a⁰`` = hold the
         heading (``decision.a0 = "hold_heading"``), no side commitment, no hold and the
         release at the takeover tolerance (``hold_min_decisions = 0``,
-        ``release_factor = 1``) and no boat-noise rejection: fewbeam's behaviour before the
+        ``release_factor = 1``), a horizon in time only (``horizon_min_m = 0``), no
+        blanking range and no boat-noise rejection: fewbeam's behaviour before the
         avoidance work of issue 12.
 
         Keyword arguments are dotted changes as for :meth:`replace`.
@@ -277,6 +278,9 @@ class AvoiderConfig:
             "decision.commit_side": False,
             "decision.hold_min_decisions": 0,
             "decision.release_factor": 1.0,
+            "decision.horizon_min_m": 0.0,
+            "decision.blanking_m": 0.0,
+            "decision.saturation_probability": 1.0,
             "boat_noise_rejection": False,
         }
         paper.update(changes)

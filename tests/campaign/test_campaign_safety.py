@@ -31,8 +31,6 @@ from fewbeam.campaign._analysis import report_markdown
 from fewbeam.campaign._avoidability import avoidability
 from fewbeam.campaign._load import HULL_RADIUS_M
 from fewbeam.campaign._plan import (
-    COLUMN_ROW_EDGES_M,
-    WALL_SEGMENT_M,
     cell_first_index,
     n_obstacle_targets,
     run_indices,
@@ -216,18 +214,16 @@ def test_on_track_obstacles_are_hit_by_the_straight_path(kind: str, vehicle: str
         targets = setup.world.targets[:n]
         centres = np.array([t.centre_at(0.0) for t in targets])
         columns = {(round(float(x), 6), round(float(y), 6)) for x, y, _ in centres}
-        if kind == "wall":
-            assert len(columns) == max(1, round(spec.encounter.size_m / WALL_SEGMENT_M))
         if kind in ("piling", "piling_pair", "wall"):
-            # From the bottom through the surface, in rows: no way over or under, and an
-            # echo above and below the vehicle's depth.
-            assert n == len(columns) * (len(COLUMN_ROW_EDGES_M) + 1)
+            # One target each, from the bottom through the surface: no way over or under
+            # (the simulator hears every part of it: extended targets).
+            assert n == (2 if kind == "piling_pair" else 1)
             lake = c.base.lake_depth_m
-            for north, east in columns:
-                for depth in np.linspace(0.2, lake - 0.2, 40):
-                    inside = [float(t.signed_distance_m(np.array([north, east, depth])))
-                              for t in targets]  # fmt: skip
-                    assert min(inside) <= 0.0
+            for depth in np.linspace(0.2, lake - 0.2, 40):
+                for target in targets:
+                    centre = target.centre_at(0.0)
+                    probe = np.array([float(centre[0]), float(centre[1]), depth])
+                    assert float(target.signed_distance_m(probe)) <= 0.0
         if kind == "piling_pair":
             assert len(columns) == 2
             (_, e1), (_, e2) = columns

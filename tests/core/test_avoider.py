@@ -106,10 +106,17 @@ def test_background_only_rarely_takes_over() -> None:
 
 def test_raising_c1_makes_it_turn_earlier() -> None:
     """The avoider takes over at the risk tolerance; it leaves its course when C1 times the
-    risk it saves outweighs the manoeuvre's waypoint cost, so a small C1 turns later."""
+    risk it saves outweighs the manoeuvre's waypoint cost, so a small C1 turns later.
+
+    On the 12 s horizon: over the 17 s of the distance horizon at 1.5 m/s the held
+    heading's own drift costs as much as a climb's pitch (the paper's false-alarm offset
+    subtracts it from every manoeuvre), and a climb is then free at any C1.
+    """
 
     def first_turn(c1: float) -> float:
-        cfg = AvoiderConfig().replace(**{"decision.collision_cost_c1": c1})
+        cfg = AvoiderConfig().replace(
+            **{"decision.collision_cost_c1": c1, "decision.horizon_min_m": 0.0}
+        )
         track = _approach(Avoider(GEOMETRY, cfg), ["C"], excess_db=5.0, waypoint=Waypoint(0.0))
         return next(r for r, d in track if d.action != "straight")
 

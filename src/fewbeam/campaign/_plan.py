@@ -24,7 +24,6 @@ from __future__ import annotations
 
 import bisect
 import dataclasses
-import itertools
 import math
 from collections.abc import Iterator
 from dataclasses import dataclass
@@ -42,9 +41,7 @@ from fewbeam.vehicle import AvoidanceHelm, Setpoints, VehicleState
 
 __all__ = [
     "ACCEPTANCE_RADIUS_M",
-    "COLUMN_ROW_EDGES_M",
-    "PILING_TS_RANGE_M",
-    "WALL_SEGMENT_M",
+    "PAPER_AVOIDER_KEYS",
     "Encounter",
     "PassiveHelm",
     "RunSpec",
@@ -68,32 +65,22 @@ __all__ = [
 #: beyond ``run_past_m``, so a run ends once the vehicle is ``run_past_m`` past the obstacle.
 ACCEPTANCE_RADIUS_M = 2.0
 
-#: Range (m) at which a piling's target strength is taken, ``10 log10(a r / 2)``: the
-#: infinite cylinder's (Urick 1983, table 9.1), since a sonar tens of metres from a
-#: piling is deep in its near field (``L²/λ`` is kilometres), where the finite
-#: cylinder's broadside formula would add tens of dB.
-PILING_TS_RANGE_M = 20.0
 
-#: Length of the segments a wall is built of (m). The simulator gives one echo per target,
-#: at its nearest point, so an obstacle that stands through the water column is built of
-#: pieces, each with its own echo: a wall of segments along its length, and a wall and a
-#: piling of rows in depth (:data:`COLUMN_ROW_EDGES_M`), so that the beams above and below
-#: the vehicle see it too (one target through the column would echo at the vehicle's
-#: depth only, and a dive would look clear).
-WALL_SEGMENT_M = 3.0
-
-#: Depths of the row edges of a column obstacle, relative to the vehicle's depth (m):
-#: rows from the surface to 3 m above it, ±3 m, and from 3 m below to the bottom. The
-#: outer rows' nearest edges, 3 m off the vehicle's depth, are at 6-17 degrees of
-#: elevation from 30 m to 10 m range: in the vertical fan's V±1 beams, where a climb or a
-#: dive would go. (Each piece costs the closed loop a clearance test per ping.)
-COLUMN_ROW_EDGES_M = (-3.0, 3.0)
-
-#: Diffuse backscatter of a wall's face (Lambert μ, dB re 1 m² per m²) and the height
-#: (m) of the band of it the beams see at a typical decision range, at a mean incidence
-#: cos² of 0.5: a segment's target strength is ``μ + 10 log10(0.5 · ℓ · h)``.
-WALL_MU_DB = -27.0
-WALL_BAND_M = 3.0
+#: The scenario ``[avoider]`` keys of ``AvoiderConfig.paper()``: per-beam evidence,
+#: ``a⁰`` = hold heading, memoryless choice, a horizon in time only, no blanking and no
+#: boat-noise rejection (with the fixed 10°/s trajectory model, ``trajectories.source =
+#: "manual"``): fewbeam's avoider before issue 12.
+PAPER_AVOIDER_KEYS: dict[str, Any] = {
+    "attribution": "per_beam",
+    "a0": "hold_heading",
+    "commit_side": False,
+    "hold_min_decisions": 0,
+    "release_factor": 1.0,
+    "horizon_min_m": 0.0,
+    "blanking_m": 0.0,
+    "saturation_probability": 1.0,
+    "boat_noise_rejection": False,
+}
 
 
 def run_id(cell: int, encounter: int) -> str:
@@ -371,15 +358,12 @@ def _layout_table(layout: str) -> dict[str, Any]:
     return {"layout": "uniform_fan", "n_beams": int(layout[3:])}
 
 
-def _column_rows(depth_m: float, lake_m: float, top_m: float) -> list[tuple[float, float]]:
-    """``(top, bottom)`` depths of a column obstacle's rows, from ``top_m`` to the bottom."""
-    edges = [top_m] + [depth_m + d for d in COLUMN_ROW_EDGES_M if 0.0 < depth_m + d < lake_m]
-    edges.append(lake_m)
-    return [(a, b) for a, b in itertools.pairwise(edges) if b > a]
+def _wall_table(spec: RunSpec, campaign: Campaign) -> dict[str, Any]:
+    """A wall from the bottom to the surface with one free end ``lateral_m`` off the track.
 
-
-def _wall_tables(spec: RunSpec, campaign: Campaign) -> list[dict[str, Any]]:
-    """A wall from the bottom to the surface, as panels: segments from its free end, rows."""
+    Walls and pilings are extended targets: the simulator hears every part of them in the
+    beams at its own range (``docs/simulator.md``, extended targets).
+    """
     enc, lake = spec.encounter, campaign.base.lake_depth_m
     side = 1.0 if enc.lateral_m >= 0.0 else -1.0
     phi, length = enc.wall_angle_rad, enc.size_m
@@ -389,50 +373,39 @@ def _wall_tables(spec: RunSpec, campaign: Campaign) -> list[dict[str, Any]]:
     else:  # away from the track, from its free end lateral_m off it
         d = (math.sin(phi), side * math.cos(phi))
         free = (enc.range_m, enc.lateral_m)
-    n = max(1, round(length / WALL_SEGMENT_M))
-    ell = length / n
-    ts = spec.factors["target_ts_db"]
-    ts_db = float(ts) if ts is not None else WALL_MU_DB + 10.0 * math.log10(0.5 * ell * WALL_BAND_M)
-    yaw = math.degrees(math.atan2(d[1], d[0]))
-    return [
-        {
-            "kind": "box",
-            "centre_ned_m": [free[0] + (k + 0.5) * ell * d[0], free[1] + (k + 0.5) * ell * d[1],
-                             0.5 * (top + bottom)],
-            "size_m": [ell, 0.2, bottom - top],
-            "yaw_deg": yaw,
-            "ts_db": ts_db,
-        }
-        for k in range(n)
-        for top, bottom in _column_rows(campaign.base.depth_m, lake, 0.0)
-    ]  # fmt: skip
+    end = (free[0] + length * d[0], free[1] + length * d[1])
+    out: dict[str, Any] = {
+        "kind": "wall",
+        "start_ne_m": [free[0], free[1]],
+        "end_ne_m": [end[0], end[1]],
+        "top_depth_m": 0.0,
+        "bottom_depth_m": lake,
+    }
+    return out
 
 
 def _piling(
     north: float, east: float, radius: float, ts: Any, campaign: Campaign
-) -> list[dict[str, Any]]:
-    """A vertical cylinder from the bottom to 1 m above the surface, in rows."""
-    ts_db = float(ts) if ts is not None else 10.0 * math.log10(radius * PILING_TS_RANGE_M / 2.0)
-    b = campaign.base
-    return [
-        {
-            "kind": "cylinder",
-            "centre_ned_m": [north, east, 0.5 * (top + bottom)],
-            "axis_ned": [0.0, 0.0, 1.0],
-            "length_m": bottom - top,
-            "radius_m": radius,
-            "ts_broadside_db": ts_db,
-        }
-        for top, bottom in _column_rows(b.depth_m, b.lake_depth_m, -1.0)
-    ]
+) -> dict[str, Any]:
+    """A vertical cylinder from the bottom to 1 m above the surface."""
+    lake = campaign.base.lake_depth_m
+    out: dict[str, Any] = {
+        "kind": "cylinder",
+        "centre_ned_m": [north, east, 0.5 * (lake - 1.0)],
+        "axis_ned": [0.0, 0.0, 1.0],
+        "length_m": lake + 1.0,
+        "radius_m": radius,
+    }
+    if ts is not None:
+        out["ts_broadside_db"] = float(ts)
+    return out
 
 
 def obstacle_tables(campaign: Campaign, spec: RunSpec) -> list[dict[str, Any]]:
     """The obstacle of a run as scenario ``[[targets]]`` tables (the run's first targets).
 
-    One target for a sphere, cylinder, box or float; a piling's rows in depth
-    (:data:`COLUMN_ROW_EDGES_M`), both pilings' for a pair; a wall's panels, segments
-    ``WALL_SEGMENT_M`` long from its free end by the same rows.
+    One target for a sphere, cylinder, box, float, piling or wall, two for a pair of
+    pilings.
     """
     f, enc, b = spec.factors, spec.encounter, campaign.base
     kind, size = str(f["target_kind"]), enc.size_m
@@ -454,17 +427,15 @@ def obstacle_tables(campaign: Campaign, spec: RunSpec) -> list[dict[str, Any]]:
             out["ts_db"] = float(ts)
         return [out]
     if kind == "piling":
-        return _piling(enc.range_m, enc.lateral_m, size, ts, campaign)
+        return [_piling(enc.range_m, enc.lateral_m, size, ts, campaign)]
     if kind == "piling_pair":
         gap = enc.gap_fraction * 2.0 * HULL_RADIUS_M[str(f["vehicle"])]
         half = 0.5 * gap + size
         return [
-            row
-            for s in (-1.0, 1.0)
-            for row in _piling(enc.range_m, enc.lateral_m + s * half, size, ts, campaign)
+            _piling(enc.range_m, enc.lateral_m + s * half, size, ts, campaign) for s in (-1.0, 1.0)
         ]
     if kind == "wall":
-        return _wall_tables(spec, campaign)
+        return [_wall_table(spec, campaign)]
     length = 1.5
     tether = b.lake_depth_m - centre[2] - 0.5 * length
     out = {
@@ -517,8 +488,9 @@ def scenario_table(campaign: Campaign, spec: RunSpec) -> dict[str, Any]:
     for name in ("sensitivity_db", "c_d", "waypoint_cost_c", "risk_tolerance"):
         avoider[name] = float(f[name])
     avoider["kind"] = "threshold" if f["avoider"] == "threshold" else "fewbeam"
-    if f["avoider"] == "paper":  # AvoiderConfig.paper()
-        avoider.update(attribution="per_beam", a0="hold_heading", commit_side=False)
+    if f["avoider"] == "paper":  # AvoiderConfig.paper(), the avoider before issue 12
+        avoider.update(PAPER_AVOIDER_KEYS)
+        avoider["trajectories"] = {**avoider.get("trajectories", {}), "source": "manual"}
     sonar = _layout_table(str(f["layout"]))
     sonar["n_bins"] = b.n_bins
     sonar["max_range_m"] = b.max_range_m

@@ -28,6 +28,16 @@ class DecisionConfig:
     horizon_s
         Receding horizon ``T`` over which trajectories are swept (s). 12 s covers 18 m
         at the 690 AUV's cruise speed of about 1.5 m/s.
+    horizon_min_m
+        Shortest distance the horizon covers (m): at speed ``U`` the horizon is
+        ``T(U) = max(horizon_s, horizon_min_m / U)``, capped at ``4 · horizon_s``
+        (:meth:`horizon_at`). A slow vehicle turns no tighter than a fast one flies
+        (a turn radius of ``U / r``, but the obstacle to clear is as wide), and a
+        time horizon alone would let it see a wall across its track only when the wall
+        is ``12 U`` metres away: 12 m at 1 m/s, less than the 10-15 m a 90° turn takes.
+        Default 25 m (the 9-beam sonar's C sector is then still narrower than ±2.2 m,
+        so obstacles 2 m off the track are not on the straight path), and never more
+        than half the map's range; 0 keeps ``T``.
     n_trajectories
         Sampled trajectories per action (the first is the nominal one).
     vehicle_radius_m
@@ -76,11 +86,20 @@ class DecisionConfig:
         ``straight``).
     commit_side
         While the avoider holds control, keep the manoeuvre (side or vertical sense) it
-        chose first: another is taken only when the committed one's own risk exceeds the
-        tolerance and the other's is within it and less than half of the committed one's
+        chose first: another is taken only when the committed one is more likely than not
+        to collide (``P > saturation_probability``) and the other's risk is within the
+        tolerance and less than half of the committed one's
         (a switch between left and right is a side reversal, counted in the run
         metrics); ``straight`` (hold the course reached) stays allowed. ``False``: the
         paper's memoryless choice, ping by ping.
+    saturation_probability
+        When every action's collision probability exceeds it, the action of least
+        hazard (the expected number of occupied cells its trajectories sweep,
+        ``H_k = mean Σ −ln(1 − w p)``) is chosen instead of the least expected loss, in
+        (0, 1]. A wall across the whole fan fills every trajectory's path within a long
+        horizon: every ``P`` is then 1 to rounding, the waypoint costs alone rank the
+        actions and ``straight`` wins, while the hazard still tells the turn that grazes
+        the wall from the run straight into it. Default 0.5; 1: never (the paper's rule).
     blanking_m
         Cells whose far edge is at most this range (m) are not swept. Every trajectory
         starts inside them, so they cannot tell the actions apart, and an echo first seen
@@ -113,6 +132,7 @@ class DecisionConfig:
 
     actions: tuple[str, ...] = ACTIONS
     horizon_s: float = 12.0
+    horizon_min_m: float = 25.0
     n_trajectories: int = 20
     vehicle_radius_m: float = 0.15
     margin_m: float = 0.30
@@ -126,6 +146,7 @@ class DecisionConfig:
     release_factor: float = 0.3
     a0: A0Model = "helm_plan"
     commit_side: bool = True
+    saturation_probability: float = 0.5
     blanking_m: float = 1.5
     trajectory_model: TrajectoryModel = field(default_factory=TrajectoryModel)
     trajectory_seed: int = 0
@@ -150,6 +171,7 @@ class DecisionConfig:
             raise ConfigError("must contain 'straight' (the helm's plan)", key="actions")
         for name, lo, strict in (
             ("horizon_s", 0.0, True),
+            ("horizon_min_m", 0.0, False),
             ("vehicle_radius_m", 0.0, True),
             ("margin_m", 0.0, False),
             ("waypoint_cost_c", 0.0, False),
@@ -168,6 +190,12 @@ class DecisionConfig:
         if self.risk_tolerance >= 1.0:
             raise ConfigError(
                 f"must lie in (0, 1), got {self.risk_tolerance!r}", key="risk_tolerance"
+            )
+        _number("saturation_probability", self.saturation_probability, 0.0, True)
+        if self.saturation_probability > 1.0:
+            raise ConfigError(
+                f"must lie in (0, 1], got {self.saturation_probability!r}",
+                key="saturation_probability",
             )
         _number("release_factor", self.release_factor, 0.0, True)
         if self.release_factor > 1.0:
@@ -197,9 +225,31 @@ class DecisionConfig:
         """Radius of the swept tube, ``vehicle_radius_m + margin_m`` (m)."""
         return self.vehicle_radius_m + self.margin_m
 
-    def reach_m(self, speed_factor_max: float) -> float:
-        """Farthest range any trajectory's tube reaches at ``max_speed_mps`` (m)."""
-        return self.horizon_s * self.max_speed_mps * speed_factor_max + self.tube_radius_m
+    def horizon_at(self, speed_mps: float, max_range_m: float = math.inf) -> float:
+        """The horizon at a speed (s): ``max(horizon_s, D / U)`` capped at ``4 horizon_s``,
+
+        ``D = min(horizon_min_m, max_range_m / 2)`` on a map of range ``max_range_m``.
+
+        >>> cfg = DecisionConfig()
+        >>> cfg.horizon_at(1.0), cfg.horizon_at(1.5), cfg.horizon_at(2.5)
+        (25.0, 16.666666666666668, 12.0)
+        >>> cfg.horizon_at(1.0, max_range_m=30.0)
+        15.0
+        """
+        t = self.horizon_s
+        d = min(self.horizon_min_m, 0.5 * max_range_m)
+        if d > 0.0 and speed_mps > 0.0:
+            t = min(max(t, d / speed_mps), 4.0 * self.horizon_s)
+        return t
+
+    def reach_m(self, speed_factor_max: float, max_range_m: float = math.inf) -> float:
+        """Farthest range any trajectory's tube reaches at any speed up to the largest (m).
+
+        ``U T(U)`` is ``D`` (at most) below ``D / horizon_s`` and grows with ``U`` above.
+        """
+        d = min(self.horizon_min_m, 0.5 * max_range_m, 4.0 * self.horizon_s * self.max_speed_mps)
+        far = max(self.horizon_s * self.max_speed_mps, d)
+        return far * speed_factor_max + self.tube_radius_m
 
 
 def _number(name: str, value: object, lower: float, strict: bool) -> None:

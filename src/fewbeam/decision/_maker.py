@@ -11,6 +11,7 @@ Path Planning; fewbeam's range index ``i`` is 0-based, the paper's ``i - 1``)::
     L(a^k, H0)   = C0^k - C0^0 + C_m,    L(a^k, H1) = C0^k - C0^0 + C_m + C1   (k != 0)
     R_k          = L(a^k, H0)(1 - P_k) + L(a^k, H1) P_k = L(a^k, H0) + C1 P_k
     a*           = argmin_k R_k
+    saturated    min_k P_k > P_sat: a* = argmin_k H_k,  H_k = mean over x of Σ -ln(1 - w_i p_c)
     ties         R_k <= min R + tie_tolerance · C1: the tied action whose final forward
                  vectors point most directly away from the evidence e = Σ_c w_i p_c u_c
                  (u_c the unit vector of cell c's centre direction) is chosen
@@ -219,10 +220,12 @@ class DecisionMaker:
             cfg.trajectory_model, cfg.actions, cfg.n_trajectories, gen
         )
         max_range = float(gs[0].range_edges_m[-1])
-        reach = cfg.reach_m(self._ensemble.max_speed_factor())
+        reach = cfg.reach_m(self._ensemble.max_speed_factor(), max_range)
+        self._max_range_m = max_range
         if reach > max_range:
             raise ConfigError(
-                f"horizon_s · max_speed_mps = {cfg.horizon_s:g} s · {cfg.max_speed_mps:g} m/s "
+                f"the horizon (horizon_s = {cfg.horizon_s:g} s at max_speed_mps = "
+                f"{cfg.max_speed_mps:g} m/s, horizon_min_m = {cfg.horizon_min_m:g} m) "
                 f"(with the speed spread and the {cfg.tube_radius_m:g} m tube) reaches "
                 f"{reach:.3g} m, beyond the map's {max_range:g} m; shorten the horizon or "
                 "lower max_speed_mps",
@@ -297,7 +300,9 @@ class DecisionMaker:
             return op
         cfg = self._config
         speed = min(key * cfg.speed_step_mps, cfg.max_speed_mps)
-        ts = self._ensemble.at_speed(speed, horizon_s=cfg.horizon_s, step_m=self._step_m)
+        ts = self._ensemble.at_speed(
+            speed, horizon_s=cfg.horizon_at(speed, self._max_range_m), step_m=self._step_m
+        )
         paths = ts.points_m.reshape(-1, *ts.points_m.shape[2:])
         n_per = self._ensemble.n_per_action
         act_of_row = np.repeat(np.array(self._actions), n_per)
@@ -358,7 +363,7 @@ class DecisionMaker:
         speed = min(key * cfg.speed_step_mps, cfg.max_speed_mps)
         ts = self._ensemble.plan_at_speed(
             speed,
-            horizon_s=cfg.horizon_s,
+            horizon_s=cfg.horizon_at(speed, self._max_range_m),
             step_m=self._step_m,
             track_yaw_rad=pk[1] * _PLAN_YAW_STEP_RAD,
             cross_track_m=pk[2] * _PLAN_CROSS_STEP_M if math.isfinite(la) else 0.0,
@@ -378,7 +383,7 @@ class DecisionMaker:
         speed = self._check_speed(speed_mps)
         ts = self._ensemble.plan_at_speed(
             speed,
-            horizon_s=cfg.horizon_s,
+            horizon_s=cfg.horizon_at(speed, self._max_range_m),
             step_m=self._step_m,
             track_yaw_rad=plan.track_yaw_rad,
             cross_track_m=plan.cross_track_m,
@@ -523,6 +528,12 @@ class DecisionMaker:
         op = self._operator(key)
         cells_log_free = self._log_free(probabilities, check)
         log_free = op.matrix @ cells_log_free
+        # Hazard H_k = mean over k's trajectories of Σ -ln(1 - w p): the expected number of
+        # occupied cells swept, which still orders actions where P_k has saturated at 1.
+        hazard = (
+            np.add.reduce(log_free.reshape(self._n_act, -1), axis=1)
+            / -(log_free.size // self._n_act)
+        ).tolist()
         p_traj = np.expm1(log_free, out=log_free).reshape(self._n_act, -1)
         # P_k = mean of 1 - Π(1 - w p) = -mean(expm1(log_free)), clipped to [0, 1].
         sums = (np.add.reduce(p_traj, axis=1) / -p_traj.shape[1]).tolist()
@@ -533,16 +544,24 @@ class DecisionMaker:
         loss_h0 = [c - c0[i0] + cfg.manoeuvre_cost_cm for c in c0]
         loss_h0[i0] = c0[i0]
         risk = [loss + cfg.collision_cost_c1 * p for loss, p in zip(loss_h0, p_act, strict=True)]
-        best = self._actions[self._best(risk, op, probabilities)]
+        saturated = min(p_act) > cfg.saturation_probability
+        if saturated:
+            # Every action is more likely than not to collide: the waypoint costs mean
+            # nothing against that, and P no longer tells a graze from a head-on run.
+            best = self._actions[min(range(self._n_act), key=hazard.__getitem__)]
+        else:
+            best = self._actions[self._best(risk, op, probabilities)]
         p_by = dict(zip(self._actions, p_act, strict=True))
         risk_by = dict(zip(self._actions, risk, strict=True))
+        # What the commitment rule compares: the expected loss, or the hazard when saturated.
+        score_by = dict(zip(self._actions, hazard if saturated else risk, strict=True))
         p_plan = p_by["straight"]
         if cfg.a0 == "helm_plan" and plan is not None:
             plan_op = self._plan_operator(key, plan)
             if plan_op is not None:
                 lp = plan_op @ cells_log_free
                 p_plan = min(max(float(-np.expm1(lp).mean()), 0.0), 1.0)
-        takeover, action = self._takeover(p_by, risk_by, best, p_plan)
+        takeover, action = self._takeover(p_by, score_by, best, p_plan)
         return DecisionResult(
             action=action,
             takeover=takeover,
@@ -606,12 +625,14 @@ class DecisionMaker:
         return True, self._held
 
     def _commit(self, p: Mapping[str, float], risk: Mapping[str, float], best: str) -> str:
+        # ``risk`` is the score in use: the expected loss, or the hazard when saturated.
         """``best`` unless it abandons the committed manoeuvre; commits to the first one.
 
         Rule: the first manoeuvre (left, right, up or down) chosen during a takeover is
-        committed. Another one is taken only when the committed one's own risk exceeds
-        the tolerance and the other's is within it and below half of the committed one's
-        (a switch; counted as a side reversal between left and right). Otherwise the
+        committed. Another one is taken only when the committed one is more likely than
+        not to collide (``P > saturation_probability``) and the other's risk is within the
+        tolerance and below half of the committed one's (a switch; counted as a side
+        reversal between left and right). Otherwise the
         committed manoeuvre goes on, unless ``straight`` (hold the course reached so far)
         has a lower expected loss by more than the tie tolerance.
         """
@@ -621,14 +642,16 @@ class DecisionMaker:
         choice = best
         if held is not None and best not in (held, "straight"):
             tol = self._config.risk_tolerance
-            if p[held] > tol and p[best] <= min(tol, 0.5 * p[held]):
+            bar = self._config.saturation_probability
+            if p[held] > bar and p[best] <= min(tol, 0.5 * p[held]):
                 if {held, best} == {"left", "right"}:
                     self._reversals += 1
             else:
                 # Hold the course reached only when that is clearly better (beyond the
-                # tie tolerance): between equals, the avoidance goes on.
-                tol = self._config.tie_tolerance * self._config.collision_cost_c1
-                choice = "straight" if risk["straight"] < risk[held] - tol else held
+                # tie tolerance) and no riskier: between equals, the avoidance goes on.
+                margin = self._config.tie_tolerance * self._config.collision_cost_c1
+                better = risk["straight"] < risk[held] - margin
+                choice = "straight" if better and p["straight"] <= p[held] else held
         if choice in _OPPOSITE:
             self._committed["manoeuvre"] = choice
         return choice

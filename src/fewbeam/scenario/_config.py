@@ -447,6 +447,9 @@ class AvoiderSection(_Table):
     attribution: Literal["joint", "per_beam"] = "joint"
     a0: Literal["helm_plan", "hold_heading"] = "helm_plan"
     commit_side: bool = True
+    horizon_min_m: NonNegative = 25.0
+    blanking_m: NonNegative = 1.5
+    saturation_probability: Annotated[float, Field(gt=0.0, le=1.0)] = 0.5
     trajectories: TrajectoriesConfig = TrajectoriesConfig()
     threshold: ThresholdSection = ThresholdSection()
 

@@ -460,6 +460,9 @@ def build_avoider_config(sc: Scenario) -> AvoiderConfig:
             release_factor=a.release_factor,
             a0=a.a0,
             commit_side=a.commit_side,
+            horizon_min_m=a.horizon_min_m,
+            blanking_m=a.blanking_m,
+            saturation_probability=a.saturation_probability,
             trajectory_model=model,
             trajectory_seed=sc.scenario.seed,
             **decision_kw,  # type: ignore[arg-type]

@@ -34,7 +34,7 @@ from fewbeam.simulate._fading import (
 from fewbeam.simulate._levels import LevelComponents
 from fewbeam.simulate._quadrature import Quadrature, beam_quadrature, box_bin_means
 from fewbeam.sonar import BeamPatterns, Ping, SonarGeometry
-from fewbeam.world import World
+from fewbeam.world import Scatterers, World
 
 __all__ = ["CrossBeamFading", "Fluctuation", "PingSimulator"]
 
@@ -486,19 +486,31 @@ class PingSimulator:
 
     # ----------------------------------------------------------------- echoes
     def _echoes(self, pose: Pose, t_s: float, env: _Environment) -> FloatArray:
-        """Echo intensity per target, ``(n_targets, n_beams, n_bins)`` (µPa²)."""
+        """Echo intensity per scatterer group, ``(n_groups, n_beams, n_bins)`` (µPa²).
+
+        A compact target (sphere, tethered float, a target of fixed strength) is one group:
+        one echo at its closest point. A box, wall or cylinder is its scatterers seen from
+        the sonar (:mod:`fewbeam.world._scatterers`): specular points and diffuse patches,
+        each at its own range and direction, in groups that fade independently.
+        """
         g = self.geometry
         targets = self.world.targets
-        out = np.zeros((len(targets), g.n_beams, g.n_bins))
-        if not targets:
-            return out
+        rows: list[FloatArray] = []
         _, pulse_bins, _ = self._geometry_terms(env)
         p = pose.position_ned_m
         r_t = pose.body2ned.T
         f = self.acoustics.frequency_hz
-        for i, target in enumerate(targets):
+        c = env.sound_speed_mps
+        reach = g.max_range_m + pulse_bins * g.bin_length_m
+        for target in targets:
             if float(target.signed_distance_m(p, t_s)) <= 0.0:
                 continue  # the sonar is inside the target: no echo is defined
+            scatter = getattr(target, "scatterers", None)
+            parts = scatter(p, f, c, reach, t_s) if scatter is not None else None
+            if parts is not None:
+                if parts.sigma_m2.size:
+                    rows.append(self._scatterer_echoes(parts, p, r_t, env, pulse_bins))
+                continue
             q = target.closest_point(p, t_s)
             v = q - p
             dist = float(np.linalg.norm(v))
@@ -506,14 +518,59 @@ class PingSimulator:
                 continue
             u_ned = v / dist
             b = self.patterns.one_way((r_t @ u_ned)[None, :])[:, 0]
-            ts = target.target_strength_db(u_ned, f, env.sound_speed_mps, t_s)
+            ts = target.target_strength_db(u_ned, f, c, t_s)
             tl = float(transmission_loss_db(dist, env.absorption_db_per_m))
             level = self._source_intensity * b * b * 10.0 ** ((ts - 2.0 * tl) / 10.0)
             start = dist / g.bin_length_m
             lo = np.clip(self._edges[:-1], start, start + pulse_bins)
             hi = np.clip(self._edges[1:], start, start + pulse_bins)
-            out[i] = level[:, None] * (hi - lo)[None, :]
-        return out
+            rows.append((level[:, None] * (hi - lo)[None, :])[None])
+        if not rows:
+            return np.zeros((0, g.n_beams, g.n_bins))
+        return np.concatenate(rows)
+
+    def _scatterer_echoes(
+        self,
+        parts: Scatterers,
+        p: FloatArray,
+        r_t: FloatArray,
+        env: _Environment,
+        pulse_bins: float,
+    ) -> FloatArray:
+        """Echo intensity of each group of an extended target's scatterers."""
+        g = self.geometry
+        v = parts.points_ned - p
+        dist = np.linalg.norm(v, axis=1)
+        use = (dist > 0.0) & (dist < g.max_range_m)
+        n_groups = parts.n_groups
+        out = np.zeros((n_groups, g.n_beams, g.n_bins))
+        if not use.any():
+            return out
+        v, dist, sigma, group = v[use], dist[use], parts.sigma_m2[use], parts.group[use]
+        u_body = (v / dist[:, None]) @ r_t.T
+        b = self.patterns.one_way(u_body)  # (n_beams, m)
+        tl = np.asarray(transmission_loss_db(dist, env.absorption_db_per_m))
+        level = self._source_intensity * b * b * (sigma * 10.0 ** (-2.0 * tl / 10.0))[None, :]
+        # Each scatterer's pulse covers [start, start + pulse_bins) in bin units.
+        start = dist / g.bin_length_m
+        first = np.floor(start).astype(np.int64)
+        n_span = math.ceil(pulse_bins) + 1
+        flat = np.zeros((g.n_beams, n_groups * g.n_bins))
+        for j in range(n_span):
+            k = first + j
+            inside = (k >= 0) & (k < g.n_bins)
+            lo = np.maximum(k, start)
+            hi = np.minimum(k + 1, start + pulse_bins)
+            w = np.where(inside, np.maximum(hi - lo, 0.0), 0.0)
+            if not w.any():
+                continue
+            idx = group * g.n_bins + np.clip(k, 0, g.n_bins - 1)
+            for beam in range(g.n_beams):
+                flat[beam] += np.bincount(
+                    idx, weights=level[beam] * w, minlength=n_groups * g.n_bins
+                )
+        out[:] = flat.reshape(g.n_beams, n_groups, g.n_bins).transpose(1, 0, 2)
+        return out[out.any(axis=(1, 2))]
 
     # ----------------------------------------------------------------- public
     def _parts(

@@ -12,6 +12,7 @@ from fewbeam.world._claytor import (
     CLAYTOR_TEMPERATURE_PROFILE,
     claytor_world,
 )
+from fewbeam.world._scatterers import Scatterers
 from fewbeam.world._seafloor import Seafloor
 from fewbeam.world._targets import Box, Cylinder, Sphere, Target, TetheredFloat
 from fewbeam.world._water import Surface, Water
@@ -24,6 +25,7 @@ __all__ = [
     "Boat",
     "Box",
     "Cylinder",
+    "Scatterers",
     "Seafloor",
     "Sphere",
     "Surface",

@@ -9,7 +9,11 @@ Every target answers the same questions, for a time ``t_s`` (only the tethered f
   range of the echo's leading edge;
 - ``target_strength_db(direction_ned, frequency_hz, sound_speed_mps, t_s)``: target strength
   (dB re 1 m²) for sound arriving along the unit vector ``direction_ned`` (from the sonar to
-  the target).
+  the target): the compact targets' echo, one point at the closest point;
+- ``scatterers(position_ned, frequency_hz, sound_speed_mps, max_range_m, t_s)`` (boxes,
+  walls and cylinders): the extended target as specular points and diffuse patches seen
+  from a position (:mod:`fewbeam.world._scatterers`), or ``None`` where the compact model
+  applies.
 
 All shapes are convex, so the signed distance is a convex function of position (a supremum
 of affine functions), which :meth:`fewbeam.world.World.clearance_m` relies on.
@@ -38,6 +42,7 @@ from fewbeam.world._checks import (
     unit_vector3,
     vector3,
 )
+from fewbeam.world._scatterers import Scatterers, box_scatterers, cylinder_scatterers
 
 __all__ = ["Box", "Cylinder", "Sphere", "Target", "TetheredFloat"]
 
@@ -160,6 +165,9 @@ class Cylinder:
     ts_broadside_db
         Broadside target strength (dB re 1 m²). ``None``: the rigid cylinder's geometric value
         ``10 log10(a L² / (2 λ))`` (Urick 1983, table 9.1).
+    diffuse_mu_db
+        Lambert parameter of the side's diffuse scattering (dB re 1 m² per m²), for the
+        extended-target echo (:meth:`scatterers`); −27 dB, as a box's faces.
 
     Notes
     -----
@@ -191,9 +199,13 @@ class Cylinder:
     length_m: float
     radius_m: float
     ts_broadside_db: float | None = None
+    diffuse_mu_db: float = -27.0
 
     def __post_init__(self) -> None:
         w = "Cylinder"
+        object.__setattr__(
+            self, "diffuse_mu_db", finite_float(self.diffuse_mu_db, "diffuse_mu_db", w)
+        )
         object.__setattr__(self, "centre_ned", vector3(self.centre_ned, "centre_ned", w))
         object.__setattr__(self, "axis_ned", unit_vector3(self.axis_ned, "axis_ned", w))
         object.__setattr__(self, "length_m", positive_float(self.length_m, "length_m", w))
@@ -235,6 +247,28 @@ class Cylinder:
             frequency_hz,
             sound_speed_mps,
         )
+
+    def scatterers(
+        self,
+        position_ned: FloatArray,
+        frequency_hz: float,
+        sound_speed_mps: float,
+        max_range_m: float,
+        t_s: float = 0.0,
+    ) -> Scatterers | None:
+        """The side turned to ``position_ned`` as a specular point and diffuse patches.
+
+        ``None`` when the position lies beyond the cylinder's ends (the end cap faces it:
+        the compact model at the closest point applies).
+        """
+        p = np.asarray(position_ned, dtype=np.float64)
+        q = self.closest_point(p, t_s)
+        d = (q - p) / max(float(np.linalg.norm(q - p)), 1e-12)
+        far = 10.0 ** (self.target_strength_db(d, frequency_hz, sound_speed_mps, t_s) / 10.0)
+        return cylinder_scatterers(
+            self.centre_ned, self.axis_ned, self.length_m, self.radius_m, far,
+            self.diffuse_mu_db, p, max_range_m,
+        )  # fmt: skip
 
 
 def _cylinder_ts(
@@ -414,6 +448,26 @@ class Box:
             spec *= float(_sinc(np.array(k * b * u[ib]))) ** 2
             sigma += spec + mu * cos_t**2 * area
         return 10.0 * math.log10(max(sigma, 1e-30))
+
+    def scatterers(
+        self,
+        position_ned: FloatArray,
+        frequency_hz: float,
+        sound_speed_mps: float,
+        max_range_m: float,
+        t_s: float = 0.0,
+    ) -> Scatterers | None:
+        """The faces turned to ``position_ned`` as specular points and diffuse patches.
+
+        ``None`` with a fixed ``ts_db`` (the compact model at the closest point applies).
+        """
+        if self.ts_db is not None:
+            return None
+        return box_scatterers(
+            self.centre_ned, self._rotation, self.half_extents_m, self.diffuse_mu_db,
+            np.asarray(position_ned, dtype=np.float64), sound_speed_mps / frequency_hz,
+            max_range_m,
+        )  # fmt: skip
 
 
 @dataclass(frozen=True, eq=False)

@@ -52,6 +52,8 @@ PAPER_RULE: dict[str, object] = {
     "release_factor": 1.0,
     "commit_side": False,
     "a0": "hold_heading",
+    "horizon_min_m": 0.0,
+    "saturation_probability": 1.0,
 }
 
 

@@ -30,10 +30,9 @@ def _oracle(
     """
     cfg = dm.config
     step_m = min(0.5 * _bin(dm.grids[0]), 0.5 * cfg.tube_radius_m)
+    u = round(speed / cfg.speed_step_mps) * cfg.speed_step_mps
     ts = dm.ensemble.at_speed(
-        round(speed / cfg.speed_step_mps) * cfg.speed_step_mps,
-        horizon_s=cfg.horizon_s,
-        step_m=step_m,
+        u, horizon_s=cfg.horizon_at(u, float(dm.grids[0].range_edges_m[-1])), step_m=step_m
     )
     n_r = dm.grids[0].n_r
     out = np.zeros(len(cfg.actions))

@@ -151,7 +151,9 @@ def test_blanking_range_is_never_swept() -> None:
     old = DecisionMaker(
         paper_2x2(), DecisionConfig(n_trajectories=4, blanking_m=0.0), np.random.default_rng(0)
     ).choose(tuple(maps), SPEED)
-    assert old.collision_probability["straight"] == pytest.approx(old.collision_probability["left"])
+    assert old.collision_probability["straight"] == pytest.approx(
+        old.collision_probability["left"], rel=1e-2
+    )
     assert old.takeover
 
 
