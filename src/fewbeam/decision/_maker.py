@@ -47,10 +47,13 @@ _WP_MAX = 1.0 - 2.0**-52
 _OPPOSITE = {"left": "right", "right": "left", "up": "down", "down": "up"}
 
 #: Quanta of the helm-plan operator cache: relative line heading, cross-track, pitch.
-_PLAN_YAW_STEP_RAD = math.radians(2.0)
-_PLAN_CROSS_STEP_M = 0.25
-_PLAN_PITCH_STEP_RAD = math.radians(1.0)
-_PLAN_CACHE_SIZE = 64
+_PLAN_YAW_STEP_RAD = math.radians(4.0)
+_PLAN_CROSS_STEP_M = 0.5
+_PLAN_PITCH_STEP_RAD = math.radians(2.0)
+_PLAN_CACHE_SIZE = 256
+#: The plan is not swept when a path through every cell of the map would carry less than
+#: this fraction of the release risk (``risk_tolerance · release_factor``).
+_PLAN_SKIP_FRACTION = 0.1
 
 
 @dataclass(frozen=True)
@@ -557,10 +560,16 @@ class DecisionMaker:
         score_by = dict(zip(self._actions, hazard if saturated else risk, strict=True))
         p_plan = p_by["straight"]
         if cfg.a0 == "helm_plan" and plan is not None:
-            plan_op = self._plan_operator(key, plan)
-            if plan_op is not None:
-                lp = plan_op @ cells_log_free
-                p_plan = min(max(float(-np.expm1(lp).mean()), 0.0), 1.0)
+            # Upper bound of any path's risk: one that sweeps every cell of the map. When
+            # even that is negligible, the plan need not be swept (nor its operator built).
+            bound = float(-np.expm1(np.add.reduce(cells_log_free)))
+            if bound <= _PLAN_SKIP_FRACTION * cfg.risk_tolerance * cfg.release_factor:
+                p_plan = bound
+            else:
+                plan_op = self._plan_operator(key, plan)
+                if plan_op is not None:
+                    lp = plan_op @ cells_log_free
+                    p_plan = min(max(float(-np.expm1(lp).mean()), 0.0), 1.0)
         takeover, action = self._takeover(p_by, score_by, best, p_plan)
         return DecisionResult(
             action=action,

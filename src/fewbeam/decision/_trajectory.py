@@ -374,33 +374,37 @@ class TrajectoryEnsemble:
         u_max = speed_mps * float(factor.max())
         n_steps = max(math.ceil(horizon_s / 0.1), math.ceil(u_max * horizon_s / step_m))
         t = np.linspace(0.0, horizon_s, n_steps + 1)
-        dt = horizon_s / n_steps
         f = m.authority(u)
         rate_cap = np.minimum(f * m.turn_rate_rps, u / m.min_turn_radius_m)
         bias = self.yaw_rate_cmd_rps[k]
         th_c = float(np.clip(pitch_cmd_rad, -m.pitch_rad, m.pitch_rad)) * f + self.pitch_cmd_rad[k]
-        lag = -math.expm1(-dt / m.yaw_tau_s)
-        lag_p = -math.expm1(-dt / m.pitch_tau_s)
+        # The dynamics at a step of at most 0.2 s (the lags are 1 s and more), the path
+        # then resampled linearly at the fine times (chords of at most 0.5 m on turns of
+        # 10 m radius and more: sagitta below 3 mm).
+        n_dyn = max(math.ceil(horizon_s / 0.2), 1)
+        h = horizon_s / n_dyn
+        lag = -math.expm1(-h / m.yaw_tau_s)
+        lag_p = -math.expm1(-h / m.pitch_tau_s)
         t_head = 2.0 * m.yaw_tau_s
         n = len(u)
-        psi = np.zeros((n, n_steps + 1))
-        theta = np.zeros((n, n_steps + 1))
+        psi = np.zeros((n, n_dyn + 1))
+        theta = np.zeros((n, n_dyn + 1))
         r = np.zeros(n)
         e = np.full(n, float(cross_track_m))
         finite_la = math.isfinite(lookahead_m)
-        for s_ in range(n_steps):
+        for s_ in range(n_dyn):
             psi_d = track_yaw_rad - (np.arctan(e / lookahead_m) if finite_la else 0.0)
             err = (psi_d - psi[:, s_] + math.pi) % (2.0 * math.pi) - math.pi
             r_c = np.clip(err / t_head, -rate_cap, rate_cap)
             r_new = r + (r_c - r) * lag
-            psi[:, s_ + 1] = psi[:, s_] + (0.5 * (r + r_new) + bias) * dt
+            psi[:, s_ + 1] = psi[:, s_] + (0.5 * (r + r_new) + bias) * h
             r = r_new
-            e = e + u * np.sin(0.5 * (psi[:, s_] + psi[:, s_ + 1]) - track_yaw_rad) * dt
-            d = np.clip((th_c - theta[:, s_]) * lag_p, -rate_cap * dt, rate_cap * dt)
+            e = e + u * np.sin(0.5 * (psi[:, s_] + psi[:, s_ + 1]) - track_yaw_rad) * h
+            d = np.clip((th_c - theta[:, s_]) * lag_p, -rate_cap * h, rate_cap * h)
             theta[:, s_ + 1] = theta[:, s_] + d
         psi_mid = 0.5 * (psi[:, 1:] + psi[:, :-1])
         th_mid = 0.5 * (theta[:, 1:] + theta[:, :-1])
-        ds = (u * dt)[:, None]
+        ds = (u * h)[:, None]
         steps = np.stack(
             (
                 ds * np.cos(th_mid) * np.cos(psi_mid),
@@ -409,8 +413,14 @@ class TrajectoryEnsemble:
             ),
             axis=-1,
         )
-        points = np.zeros((1, n, n_steps + 1, 3))
-        np.cumsum(steps, axis=1, out=points[0, :, 1:, :])
+        coarse = np.zeros((n, n_dyn + 1, 3))
+        np.cumsum(steps, axis=1, out=coarse[:, 1:, :])
+        # Linear resampling at the fine times.
+        x = t / h
+        k = np.minimum(np.floor(x).astype(np.int64), n_dyn - 1)
+        frac = (x - k)[None, :, None]
+        points = np.empty((1, n, n_steps + 1, 3))
+        points[0] = coarse[:, k, :] * (1.0 - frac) + coarse[:, k + 1, :] * frac
         final_yaw = psi[None, :, -1].copy()
         final_pitch = theta[None, :, -1].copy()
         for arr in (t, points, final_yaw, final_pitch):

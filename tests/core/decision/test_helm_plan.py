@@ -51,9 +51,12 @@ def test_plan_returns_to_the_line_at_the_turn_rate_limit() -> None:
     e = 5.0 + path[:, :2] @ normal
     assert abs(e[-1]) < 0.5  # back on the line
     assert ts.final_yaw_rad[0, 0] == pytest.approx(chi, abs=math.radians(3.0))
-    yaw_rate = np.diff(np.unwrap(np.arctan2(np.diff(path[:, 1]), np.diff(path[:, 0])))) / np.diff(
-        ts.t_s[1:]
-    )
+    # The course over 0.4 s chords (the plan's dynamics step is 0.2 s, the path between
+    # linear), its rate within the turn-rate limit.
+    every = int(np.searchsorted(ts.t_s, 0.4))
+    sub, t_sub = path[::every], ts.t_s[::every]
+    course = np.unwrap(np.arctan2(np.diff(sub[:, 1]), np.diff(sub[:, 0])))
+    yaw_rate = np.diff(course) / np.diff(t_sub[1:])
     assert np.abs(yaw_rate).max() <= model.turn_rate_rps * 1.05
 
 
