@@ -47,9 +47,9 @@ _WP_MAX = 1.0 - 2.0**-52
 _OPPOSITE = {"left": "right", "right": "left", "up": "down", "down": "up"}
 
 #: Quanta of the helm-plan operator cache: relative line heading, cross-track, pitch.
-_PLAN_YAW_STEP_RAD = math.radians(4.0)
-_PLAN_CROSS_STEP_M = 0.5
-_PLAN_PITCH_STEP_RAD = math.radians(2.0)
+_PLAN_YAW_STEP_RAD = math.radians(2.0)
+_PLAN_CROSS_STEP_M = 0.25
+_PLAN_PITCH_STEP_RAD = math.radians(1.0)
 _PLAN_CACHE_SIZE = 256
 #: The plan is not swept when a path through every cell of the map would carry less than
 #: this fraction of the release risk (``risk_tolerance · release_factor``).

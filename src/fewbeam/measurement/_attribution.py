@@ -32,10 +32,15 @@ Every other beam's sample is scored against hypotheses that both contain the lea
     H0: mean B_j + L_j,      H1: mean r B_j + L_j      (r = 10^(Δ/10))
 
 i.e. the per-beam likelihood with the background raised to ``B_j + L_j`` and the
-sensitivity lowered to ``10 log10((r B_j + L_j) / (B_j + L_j))``. A beam that carries only
-leakage (``L_j ≫ B_j``) then says nothing about its own sector (its log-likelihood ratio
-tends to 0, and is slightly negative when the level is below the bound); an echo brighter
-than any leakage keeps its evidence. Sources keep the per-beam evidence. The joint reading
+sensitivity lowered to ``10 log10((r B_j + L_j) / (B_j + L_j))``, capped at
+``−KL(H0 ‖ H1)`` (``ln r − 1 + 1/r`` for the exponential family, ``Δ² / 2σ²`` for the
+log-normal): the evidence a background sample carries on average. A beam whose level the
+sources explain (every beam that is not a source) is thus scored as a background sample
+of its own sector: one scatterer explains the bin, as a monopulse processor assigns the
+echo to one direction. (Without the cap a sample far below its leakage says nothing
+either way, and the motion model's spreading of a bright 20° sector's occupancy across the
+edge, a few tenths of a percent of a cell per ping, would fill the neighbour unopposed.)
+An echo brighter than any leakage is a source and keeps its evidence. Sources keep the per-beam evidence. The joint reading
 never gives more evidence of an obstacle than the per-beam one (where it is positive, the
 per-beam log-likelihood ratio is at least as large: both are linear in ``I_j``, the joint
 one with the smaller slope and the larger zero crossing). The attribution only reads a bin
@@ -241,5 +246,13 @@ class CrossBeamAttribution:
         mu0 = np.where(usable, mu0, 0.0)
         delta = np.where(usable, delta, 0.0)
         scored = llr_values(level_db[:, active], mu0, model, delta, usable, sat)
+        # An explained sample is a background sample of its sector: at most the evidence a
+        # background sample carries on average, -KL(H0 || H1) (Occam: one scatterer
+        # explains the bin, as a monopulse processor assigns the echo to one direction).
+        if model.family == "exponential":
+            kl = np.log(r) - 1.0 + 1.0 / r
+        else:
+            kl = 0.5 * (sens[:, active] / model.lognormal_sigma_db) ** 2
+        scored = np.minimum(scored, -kl)
         out[:, active] = np.where(source | ~usable, out[:, active], scored)
         return out

@@ -148,6 +148,7 @@ class CylinderTarget(_Table):
     length_m: Positive
     radius_m: Positive
     ts_broadside_db: Level | None = None
+    diffuse_mu_db: Annotated[float, Field(ge=-60.0, le=0.0)] = -27.0
 
     @field_validator("axis_ned")
     @classmethod

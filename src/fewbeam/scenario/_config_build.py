@@ -182,6 +182,7 @@ def _target(t: TargetConfig, rng: np.random.Generator) -> Target:
             t.length_m,
             t.radius_m,
             t.ts_broadside_db,
+            diffuse_mu_db=t.diffuse_mu_db,
         )
     if isinstance(t, BoxTarget):
         return Box(

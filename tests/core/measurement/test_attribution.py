@@ -142,7 +142,8 @@ def _oracle(
             m1 = r * b_lin[j] + leak[j]
             x = 10 ** (level[j, i] / 10)
             value = math.log(m0 / m1) + x * (1 / m0 - 1 / m1)
-            out[j, i] = min(MODEL.max_abs_llr, max(-MODEL.max_abs_llr, value))
+            value = min(MODEL.max_abs_llr, max(-MODEL.max_abs_llr, value))
+            out[j, i] = min(value, -(math.log(r) - 1 + 1 / r))  # a background sample
     return out
 
 
