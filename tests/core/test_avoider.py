@@ -127,12 +127,18 @@ def test_raising_c_favours_the_waypoint_side() -> None:
     """With an echo ahead and the waypoint to starboard, a higher c turns toward it.
 
     ``a⁰`` is the held heading here: the helm's own plan would be the turn towards the
-    waypoint, which clears the echo by itself and leaves the cost trade-off untested.
+    waypoint, which clears the echo by itself and leaves the cost trade-off untested. The
+    horizon is the 12 s one: a turn held over the 17 s of the distance horizon overshoots
+    the waypoint's bearing, so that its final heading no longer favours it.
     """
 
     def actions(c: float) -> list[str]:
         cfg = AvoiderConfig().replace(
-            **{"decision.waypoint_cost_c": c, "decision.a0": "hold_heading"}
+            **{
+                "decision.waypoint_cost_c": c,
+                "decision.a0": "hold_heading",
+                "decision.horizon_min_m": 0.0,
+            }
         )
         wp = Waypoint(math.radians(60.0))
         track = _approach(Avoider(GEOMETRY, cfg), ["C"], waypoint=wp)

@@ -270,7 +270,11 @@ def test_dead_beam_comes_back() -> None:
 
 
 def test_saturated_samples_are_flagged_and_used() -> None:
-    cfg = AvoiderConfig(measurement=MeasurementModel(saturation_db=80.0))
+    # The saturation path alone: boat-noise rejection (on by default) reads the estimate
+    # five pings after its warm-up, when one beam of this fan is still 3 dB low, as noise.
+    cfg = AvoiderConfig(
+        measurement=MeasurementModel(saturation_db=80.0), boat_noise_rejection=False
+    )
     av, rng, t = warm(cfg)
     lv = levels(rng)
     lv[G.beam_index("C"), 20:30] = 80.0

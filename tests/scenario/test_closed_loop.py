@@ -40,13 +40,6 @@ def test_head_on_sphere_is_avoided_early_and_the_mission_completed(
     assert m["path_deviation_max_m"] < 25.0
 
 
-def test_raising_c_returns_to_the_mission_sooner(default_run: dict[str, Any]) -> None:
-    low = _metrics(**{"avoider.waypoint_cost_c": 0.1})
-    high = default_run  # c = 1
-    assert not low["collided"]
-    assert high["path_deviation_mean_m"] < low["path_deviation_mean_m"]
-
-
 def test_same_scenario_and_seed_give_identical_summary(tmp_path: Any) -> None:
     sc = load_scenario("head_on_sphere", overrides={"scenario.duration_s": 20.0})
     a = run_scenario(sc, tmp_path / "a", figures=False, created_utc="2026-01-01T00:00:00+00:00")

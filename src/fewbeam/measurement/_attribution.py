@@ -40,8 +40,8 @@ of its own sector: one scatterer explains the bin, as a monopulse processor assi
 echo to one direction. (Without the cap a sample far below its leakage says nothing
 either way, and the motion model's spreading of a bright 20° sector's occupancy across the
 edge, a few tenths of a percent of a cell per ping, would fill the neighbour unopposed.)
-An echo brighter than any leakage is a source and keeps its evidence. Sources keep the per-beam evidence. The joint reading
-never gives more evidence of an obstacle than the per-beam one (where it is positive, the
+An echo brighter than any leakage is a source and keeps its per-beam evidence. The joint
+reading never gives more evidence of an obstacle than the per-beam one (where it is positive, the
 per-beam log-likelihood ratio is at least as large: both are linear in ``I_j``, the joint
 one with the smaller slope and the larger zero crossing). The attribution only reads a bin
 whose strongest beam is ``min_excess_db`` above its background, where a leakage 12 dB
