@@ -417,10 +417,10 @@ class TrajectoryEnsemble:
         np.cumsum(steps, axis=1, out=coarse[:, 1:, :])
         # Linear resampling at the fine times.
         x = t / h
-        k = np.minimum(np.floor(x).astype(np.int64), n_dyn - 1)
-        frac = (x - k)[None, :, None]
+        node = np.minimum(np.floor(x).astype(np.int64), n_dyn - 1)
+        frac = (x - node)[None, :, None]
         points = np.empty((1, n, n_steps + 1, 3))
-        points[0] = coarse[:, k, :] * (1.0 - frac) + coarse[:, k + 1, :] * frac
+        points[0] = coarse[:, node, :] * (1.0 - frac) + coarse[:, node + 1, :] * frac
         final_yaw = psi[None, :, -1].copy()
         final_pitch = theta[None, :, -1].copy()
         for arr in (t, points, final_yaw, final_pitch):

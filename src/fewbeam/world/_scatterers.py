@@ -87,7 +87,8 @@ def _grid(length: float, patch: float) -> tuple[FloatArray, float]:
     """Patch centres across ``[-length/2, length/2]`` and the patch size actually used."""
     n = max(1, math.ceil(length / patch))
     step = length / n
-    return (np.arange(n) + 0.5) * step - 0.5 * length, step
+    centres: FloatArray = (np.arange(n, dtype=np.float64) + 0.5) * step - 0.5 * length
+    return centres, step
 
 
 def box_scatterers(
