@@ -693,16 +693,21 @@ class _Step:
             self.background_levels = lv.copy()
             lv = lv.copy() if lv is levels else lv
             excess = np.where(np.isfinite(lv), lv - av._background.background_db_view(), np.nan)
-            rows = np.isfinite(excess).any(axis=1)  # nanmedian warns on an all-NaN row
+            finite = np.isfinite(excess)
+            whole = finite.all(axis=1)  # rows without a hole: the plain (fast) median
+            rows = finite.any(axis=1) & ~whole  # nanmedian warns on an all-NaN row
             raised = np.full(g.n_beams, np.nan)
-            raised[rows] = np.nanmedian(excess[rows], axis=1)
+            if whole.any():
+                raised[whole] = np.median(excess[whole], axis=1)
+            if rows.any():
+                raised[rows] = np.nanmedian(excess[rows], axis=1)
             # Under H0 the median of a faded level sits 1.59 dB below the mean (10 log10 ln 2).
             noisy = np.nan_to_num(raised, nan=-np.inf) + 1.59 > cfg.noise_rejection_db
             # Weaker broadband noise (beyond 2.5 sigma of the median of n faded levels,
             # sigma ~ 6.26 dB / sqrt(n)) is read against the raised floor of this beam-ping,
             # so that it adds no evidence while an echo at one range still stands out.
             mean_raise = np.nan_to_num(raised, nan=-np.inf) + 1.59
-            floor_db = 15.65 / np.sqrt(np.maximum(np.isfinite(excess).sum(axis=1), 1))
+            floor_db = 15.65 / np.sqrt(np.maximum(finite.sum(axis=1), 1))
             lift = ~noisy & (mean_raise > floor_db)
             lv[lift] -= mean_raise[lift, None]
             if noisy.any():
