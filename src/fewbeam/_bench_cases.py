@@ -249,11 +249,7 @@ class _Parts:
             min_level_db=cfg.measurement.min_level_db,
             max_level_db=cfg.measurement.max_level_db,
         )
-        self.attribution = (
-            CrossBeamAttribution(geometry, min_excess_db=cfg.measurement.attribution_min_excess_db)
-            if cfg.measurement.attribution == "joint" and geometry.n_beams > 1
-            else None
-        )
+        self.attribution = CrossBeamAttribution.for_model(geometry, cfg.measurement)
         self.last_t: float | None = None
 
     def reset(self) -> None:

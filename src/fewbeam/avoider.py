@@ -421,11 +421,7 @@ class Avoider:
             min_level_db=cfg.measurement.min_level_db,
             max_level_db=cfg.measurement.max_level_db,
         )
-        self._attribution = (
-            CrossBeamAttribution(geometry, min_excess_db=cfg.measurement.attribution_min_excess_db)
-            if cfg.measurement.attribution == "joint" and geometry.n_beams > 1
-            else None
-        )
+        self._attribution = CrossBeamAttribution.for_model(geometry, cfg.measurement)
         self._adaptive = AdaptiveSensitivity(
             geometry.n_beams,
             target_rate=cfg.adaptive_target_rate,

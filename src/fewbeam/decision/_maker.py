@@ -23,7 +23,6 @@ Path Planning; fewbeam's range index ``i`` is 0-based, the paper's ``i - 1``)::
 from __future__ import annotations
 
 import math
-from collections import OrderedDict
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from types import MappingProxyType
@@ -32,6 +31,7 @@ import numpy as np
 import numpy.typing as npt
 import scipy.sparse as sp
 
+from fewbeam._lru import LRU
 from fewbeam.decision._config import DecisionConfig
 from fewbeam.decision._sweep import swept_cell_operator
 from fewbeam.decision._trajectory import TrajectoryEnsemble, TrajectorySet
@@ -249,8 +249,8 @@ class DecisionMaker:
             np.broadcast_to(g.range_edges_m[1:] <= cfg.blanking_m, g.shape).ravel() for g in gs
         )
         self._excluded = self._shared_centre_cells() | self._blank[1] if len(gs) == 2 else None
-        self._cache: OrderedDict[int, _Operator] = OrderedDict()
-        self._plan_cache: OrderedDict[tuple[int, ...], sp.csr_matrix] = OrderedDict()
+        self._cache: LRU[int, _Operator] = LRU(cfg.cache_size)
+        self._plan_cache: LRU[tuple[int, ...], sp.csr_matrix] = LRU(_PLAN_CACHE_SIZE)
         self._held: str | None = None
         self._held_count = 0
         self._committed: dict[str, str] = {}
@@ -299,7 +299,6 @@ class DecisionMaker:
     def _operator(self, key: int) -> _Operator:
         op = self._cache.get(key)
         if op is not None:
-            self._cache.move_to_end(key)
             return op
         cfg = self._config
         speed = min(key * cfg.speed_step_mps, cfg.max_speed_mps)
@@ -328,9 +327,7 @@ class DecisionMaker:
             matrix = sp.hstack((a_h, a_v + a_v0), format="csr")
         matrix.sort_indices()
         op = _Operator.build(matrix, ts)
-        self._cache[key] = op
-        while len(self._cache) > cfg.cache_size:
-            self._cache.popitem(last=False)
+        self._cache.put(key, op)
         return op
 
     def _sweep_like_straight(self, paths: npt.NDArray[np.float64]) -> sp.csr_matrix:
@@ -358,10 +355,9 @@ class DecisionMaker:
             heading_err -= math.atan(pk[2] * _PLAN_CROSS_STEP_M / max(la, 1e-9))
         if abs(heading_err) < 0.5 * _PLAN_YAW_STEP_RAD and pk[4] == 0:
             return None  # on the line, heading along it: the helm holds its course
-        op = self._plan_cache.get(pk)
-        if op is not None:
-            self._plan_cache.move_to_end(pk)
-            return op
+        cached = self._plan_cache.get(pk)
+        if cached is not None:
+            return cached
         cfg = self._config
         speed = min(key * cfg.speed_step_mps, cfg.max_speed_mps)
         ts = self._ensemble.plan_at_speed(
@@ -375,9 +371,7 @@ class DecisionMaker:
         )
         op = self._sweep_like_straight(ts.points_m[0])
         op.sort_indices()
-        self._plan_cache[pk] = op
-        while len(self._plan_cache) > _PLAN_CACHE_SIZE:
-            self._plan_cache.popitem(last=False)
+        self._plan_cache.put(pk, op)
         return op
 
     def plan_trajectories(self, speed_mps: float, plan: HelmPlan) -> npt.NDArray[np.float64]:

@@ -56,7 +56,7 @@ import numpy as np
 import numpy.typing as npt
 
 from fewbeam.errors import ConfigError
-from fewbeam.measurement._likelihood import llr_values
+from fewbeam.measurement._likelihood import _LN10_OVER_10, llr_values
 from fewbeam.measurement._model import MeasurementModel
 from fewbeam.sonar import BeamPatterns, SonarGeometry
 
@@ -64,8 +64,6 @@ __all__ = ["CrossBeamAttribution", "leakage_envelope"]
 
 FloatArray = npt.NDArray[np.float64]
 BoolArray = npt.NDArray[np.bool_]
-
-_LN10_OVER_10 = math.log(10.0) / 10.0
 
 
 def leakage_envelope(geometry: SonarGeometry, samples: int = 41) -> FloatArray:
@@ -157,6 +155,16 @@ class CrossBeamAttribution:
         envelope = np.minimum(leakage_envelope(geometry), 10.0 ** (max_leakage_db / 10.0))
         envelope.flags.writeable = False
         self._envelope: FloatArray = envelope
+
+    @classmethod
+    def for_model(
+        cls, geometry: SonarGeometry, model: MeasurementModel
+    ) -> CrossBeamAttribution | None:
+        """The attribution a measurement model asks for, or ``None`` (per-beam model, or a
+        sonar of one beam)."""
+        if model.attribution != "joint" or geometry.n_beams < 2:
+            return None
+        return cls(geometry, min_excess_db=model.attribution_min_excess_db)
 
     @property
     def envelope(self) -> FloatArray:

@@ -3,14 +3,12 @@
 from __future__ import annotations
 
 import math
-from collections import OrderedDict
-from collections.abc import Hashable
-from typing import Generic, TypeVar
 
 import numpy as np
 import numpy.typing as npt
 import scipy.sparse as sp
 
+from fewbeam._lru import LRU
 from fewbeam.errors import InputError
 from fewbeam.map import PolarGrid
 from fewbeam.motion._config import MotionConfig
@@ -20,8 +18,6 @@ from fewbeam.motion._translation import SparseOperator, ray_directions, translat
 
 __all__ = ["Propagator"]
 
-K = TypeVar("K", bound=Hashable)
-V = TypeVar("V")
 Key3 = tuple[int, int, int]
 FArray = npt.NDArray[np.float64]
 _ZERO = Marginal.fixed(0.0)
@@ -38,7 +34,7 @@ _STACK_CACHE = 32
 
 #: Translation operators shared by every propagator of the process (see
 #: :meth:`Propagator.translation_operator`); bounded, least recently used dropped.
-_SHARED_OPERATORS: _LRU[tuple[object, Key3], SparseOperator]
+_SHARED_OPERATORS: LRU[tuple[object, Key3], SparseOperator]
 
 
 def _grid_fingerprint(grid: PolarGrid, cfg: MotionConfig) -> tuple[object, ...]:
@@ -58,38 +54,7 @@ _CORNERS = np.array([[i, j, k] for i in (0, 1) for j in (0, 1) for k in (0, 1)],
 _MIN_CORNER_WEIGHT = 1e-9
 
 
-class _LRU(Generic[K, V]):
-    """A bounded least-recently-used dictionary."""
-
-    def __init__(self, size: int) -> None:
-        self._size = size
-        self._d: OrderedDict[K, V] = OrderedDict()
-        self.hits = 0
-        self.misses = 0
-
-    def get(self, key: K) -> V | None:
-        value = self._d.get(key)
-        if value is None:
-            self.misses += 1
-            return None
-        self.hits += 1
-        self._d.move_to_end(key)
-        return value
-
-    def __contains__(self, key: object) -> bool:
-        return key in self._d
-
-    def put(self, key: K, value: V) -> None:
-        self._d[key] = value
-        self._d.move_to_end(key)
-        while len(self._d) > self._size:
-            self._d.popitem(last=False)
-
-    def __len__(self) -> int:
-        return len(self._d)
-
-
-_SHARED_OPERATORS = _LRU(256)
+_SHARED_OPERATORS = LRU(256)
 
 
 def _linear_overlaps(edges: FArray) -> tuple[float, FArray, FArray, FArray]:
@@ -187,12 +152,12 @@ class Propagator:
         self._grid = grid
         self._cfg = cfg
         self._rays = ray_directions(grid, cfg.quadrature_points)
-        self._ops: _LRU[Key3, SparseOperator] = _LRU(cfg.cache_size)
+        self._ops: LRU[Key3, SparseOperator] = LRU(cfg.cache_size)
         self._fingerprint = _grid_fingerprint(grid, cfg)
-        self._mix: _LRU[tuple[tuple[Key3, float], ...], SparseOperator] = _LRU(cfg.cache_size)
+        self._mix: LRU[tuple[tuple[Key3, float], ...], SparseOperator] = LRU(cfg.cache_size)
         self._last_mix: tuple[tuple[Key3, float], ...] | None = None
-        self._rot: _LRU[tuple[object, ...], FArray] = _LRU(cfg.cache_size)
-        self._stack: _LRU[tuple[Key3, ...], sp.csr_matrix] = _LRU(_STACK_CACHE)
+        self._rot: LRU[tuple[object, ...], FArray] = LRU(cfg.cache_size)
+        self._stack: LRU[tuple[Key3, ...], sp.csr_matrix] = LRU(_STACK_CACHE)
         self._use_yaw = grid.kind in ("3d", "horizontal")
         self._use_pitch = grid.kind in ("3d", "vertical")
         self._yaw_linear = _linear_overlaps(grid.azimuth_edges_rad)

@@ -36,6 +36,7 @@ from fewbeam.vehicle import (
     AvoidanceHelm,
     LOSGuidance,
     Mission,
+    Setpoints,
     Vehicle,
     VehicleState,
     desired_pitch_to,
@@ -330,7 +331,10 @@ def run_closed_loop(
             progress(min(1.0, t / setup.duration_s))
             last_progress = t
 
-        mission_sp = guidance.setpoints(state)
+        # The guidance's set-points for this state: its update above (same position).
+        mission_sp = Setpoints(
+            heading_rad=track.heading_rad, depth_m=track.depth_m, speed_mps=guidance.speed_mps
+        )
         if guidance.finished:
             completion = t
             break
