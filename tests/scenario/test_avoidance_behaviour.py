@@ -92,3 +92,11 @@ def test_remus100_at_2_mps_ends_without_collision() -> None:
     assert not m["collided"]
     assert m["min_clearance_m"] > 0.5
     assert m["mission_completed"]
+
+
+def test_angled_wall_is_rounded_at_its_free_end() -> None:
+    """A wall across the fan at 75° to the track, two fish at the port turn's start, 2 m/s."""
+    record = _run("angled_wall")
+    m = metrics_of(record)
+    assert not m["collided"]
+    assert m["min_clearance_m"] > 0.5

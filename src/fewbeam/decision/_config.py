@@ -90,16 +90,18 @@ class DecisionConfig:
         to collide (``P > saturation_probability``) and the other's risk is within the
         tolerance and less than half of the committed one's
         (a switch between left and right is a side reversal, counted in the run
-        metrics); ``straight`` (hold the course reached) stays allowed. ``False``: the
-        paper's memoryless choice, ping by ping.
+        metrics); ``straight`` (hold the course reached) stays allowed. When every
+        action is saturated (``saturation_probability``) a committed turn is held.
+        ``False``: the paper's memoryless choice, ping by ping.
     saturation_probability
-        When every action's collision probability exceeds it, the action of least
-        hazard (the expected number of occupied cells its trajectories sweep,
-        ``H_k = mean Σ −ln(1 − w p)``) is chosen instead of the least expected loss, in
-        (0, 1]. A wall across the whole fan fills every trajectory's path within a long
+        When every action's collision probability exceeds it, the action whose
+        trajectories end pointing most directly away from the map's evidence is chosen
+        instead of the least expected loss (the least hazard ``H_k = mean Σ −ln(1 − w p)``
+        if the evidence has no side or vertical component), and a committed turn is held,
+        in (0, 1]. A wall across the whole fan fills every trajectory's path within a long
         horizon: every ``P`` is then 1 to rounding, the waypoint costs alone rank the
-        actions and ``straight`` wins, while the hazard still tells the turn that grazes
-        the wall from the run straight into it. Default 0.5; 1: never (the paper's rule).
+        actions and ``straight`` wins, and the 20° sectors no longer tell the wall's free
+        end from its long side. Default 0.5; 1: never (the paper's rule).
     blanking_m
         Cells whose far edge is at most this range (m) are not swept. Every trajectory
         starts inside them, so they cannot tell the actions apart, and an echo first seen

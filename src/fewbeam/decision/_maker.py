@@ -11,7 +11,9 @@ Path Planning; fewbeam's range index ``i`` is 0-based, the paper's ``i - 1``)::
     L(a^k, H0)   = C0^k - C0^0 + C_m,    L(a^k, H1) = C0^k - C0^0 + C_m + C1   (k != 0)
     R_k          = L(a^k, H0)(1 - P_k) + L(a^k, H1) P_k = L(a^k, H0) + C1 P_k
     a*           = argmin_k R_k
-    saturated    min_k P_k > P_sat: a* = argmin_k H_k,  H_k = mean over x of Σ -ln(1 - w_i p_c)
+    saturated    min_k P_k > P_sat: a* = the action ending most directly away from the
+                 evidence e (below), over all actions (argmin_k H_k, H_k = mean over x of
+                 Σ -ln(1 - w_i p_c), if e = 0); a committed turn is held
     ties         R_k <= min R + tie_tolerance · C1: the tied action whose final forward
                  vectors point most directly away from the evidence e = Σ_c w_i p_c u_c
                  (u_c the unit vector of cell c's centre direction) is chosen
@@ -544,14 +546,15 @@ class DecisionMaker:
         saturated = min(p_act) > cfg.saturation_probability
         if saturated:
             # Every action is more likely than not to collide: the waypoint costs mean
-            # nothing against that, and P no longer tells a graze from a head-on run.
-            best = self._actions[min(range(self._n_act), key=hazard.__getitem__)]
+            # nothing against that, and the wide sectors no longer tell the way out (a wall
+            # across the fan fills every trajectory's path). Turn away from what the sonar
+            # sees, as the tie-break does; the least hazard if it sees nothing to either side.
+            i_least = min(range(self._n_act), key=hazard.__getitem__)
+            best = self._actions[self._away(list(range(self._n_act)), op, probabilities, i_least)]
         else:
             best = self._actions[self._best(risk, op, probabilities)]
         p_by = dict(zip(self._actions, p_act, strict=True))
         risk_by = dict(zip(self._actions, risk, strict=True))
-        # What the commitment rule compares: the expected loss, or the hazard when saturated.
-        score_by = dict(zip(self._actions, hazard if saturated else risk, strict=True))
         p_plan = p_by["straight"]
         if cfg.a0 == "helm_plan" and plan is not None:
             # Upper bound of any path's risk: one that sweeps every cell of the map. When
@@ -564,7 +567,7 @@ class DecisionMaker:
                 if plan_op is not None:
                     lp = plan_op @ cells_log_free
                     p_plan = min(max(float(-np.expm1(lp).mean()), 0.0), 1.0)
-        takeover, action = self._takeover(p_by, score_by, best, p_plan)
+        takeover, action = self._takeover(p_by, risk_by, best, p_plan, saturated)
         return DecisionResult(
             action=action,
             takeover=takeover,
@@ -586,6 +589,16 @@ class DecisionMaker:
         tied = [i for i, r in enumerate(risk) if r <= limit]
         if tol <= 0.0 or len(tied) < 2:
             return i_best
+        return self._away(tied, op, probabilities, i_best)
+
+    def _away(
+        self,
+        candidates: list[int],
+        op: _Operator,
+        probabilities: Sequence[npt.ArrayLike],
+        default: int,
+    ) -> int:
+        """The candidate whose trajectories end pointing most directly away from the evidence."""
         # Evidence e = Σ_c w_i p_c u_c (starboard and up components).
         side, up = 0.0, 0.0
         for side_up, p in zip(self._side_up, probabilities, strict=True):
@@ -593,14 +606,19 @@ class DecisionMaker:
             side += float(e[0])
             up += float(e[1])
         if side == 0.0 and up == 0.0:
-            return i_best
+            return default
         # Mean final forward vectors (body frame, y starboard, z up here) against it.
-        toward = op.mean_side_up[tied] @ np.array([side, up])
-        return tied[int(np.argmin(toward))]
+        toward = op.mean_side_up[candidates] @ np.array([side, up])
+        return candidates[int(np.argmin(toward))]
 
     # ----------------------------------------------------------- hysteresis
     def _takeover(
-        self, p: Mapping[str, float], risk: Mapping[str, float], best: str, p0: float
+        self,
+        p: Mapping[str, float],
+        risk: Mapping[str, float],
+        best: str,
+        p0: float,
+        saturated: bool = False,
     ) -> tuple[bool, str]:
         """The takeover state machine (see :meth:`reset` and the module notes).
 
@@ -613,7 +631,7 @@ class DecisionMaker:
         if self._held is None:
             if p0 > cfg.risk_tolerance:
                 self._committed, self._reversals = {}, 0
-                choice = self._commit(p, risk, best)
+                choice = self._commit(p, risk, best, saturated)
                 self._held, self._held_count = choice, 1
                 return True, choice
             return False, "straight"
@@ -624,24 +642,33 @@ class DecisionMaker:
             self._committed = {}
             return False, "straight"
         if not (in_hold and p[self._held] <= cfg.risk_tolerance):
-            self._held = self._commit(p, risk, best)
+            self._held = self._commit(p, risk, best, saturated)
         return True, self._held
 
-    def _commit(self, p: Mapping[str, float], risk: Mapping[str, float], best: str) -> str:
-        # ``risk`` is the score in use: the expected loss, or the hazard when saturated.
+    def _commit(
+        self, p: Mapping[str, float], risk: Mapping[str, float], best: str, saturated: bool
+    ) -> str:
         """``best`` unless it abandons the committed manoeuvre; commits to the first one.
 
         Rule: the first manoeuvre (left, right, up or down) chosen during a takeover is
         committed. Another one is taken only when the committed one is more likely than
         not to collide (``P > saturation_probability``) and the other's risk is within the
         tolerance and below half of the committed one's (a switch; counted as a side
-        reversal between left and right). Otherwise the
-        committed manoeuvre goes on, unless ``straight`` (hold the course reached so far)
-        has a lower expected loss by more than the tie tolerance.
+        reversal between left and right). Otherwise the committed manoeuvre goes on,
+        unless ``straight`` (hold the course reached so far) has a lower expected loss by
+        more than the tie tolerance and is no riskier. When every action is saturated, a
+        committed turn goes on (turning away until the way is clear, however long that
+        takes); a committed climb or dive gives way to the turn away from the evidence.
         """
         if not self._config.commit_side:
             return best
         held = self._committed.get("manoeuvre")
+        if saturated:
+            if held in ("left", "right"):
+                return held
+            if best in _OPPOSITE:
+                self._committed["manoeuvre"] = best
+            return best
         choice = best
         if held is not None and best not in (held, "straight"):
             tol = self._config.risk_tolerance

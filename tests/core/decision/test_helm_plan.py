@@ -167,3 +167,36 @@ def test_bad_settings_are_named() -> None:
         DecisionConfig(commit_side=1)  # type: ignore[arg-type]
     with pytest.raises(ConfigError, match="blanking_m"):
         DecisionConfig(blanking_m=-1.0)
+
+
+def _wall_across_the_fan(grids: tuple, starboard_rows: slice) -> list[npt.NDArray[np.float64]]:
+    """A wall across every sector 8-12 m ahead, reaching nearer on the starboard side."""
+    maps = empty_maps(grids)
+    maps[0][:, 2, 35:52] = 0.99  # every azimuth sector, centre elevation
+    maps[0][3:, 2, starboard_rows] = 0.99  # nearer to starboard: the wall's long side
+    return maps
+
+
+def test_saturated_turns_away_from_the_evidence() -> None:
+    """Every action saturated: the avoider turns away from the side the sonar sees more of."""
+    dm = _maker(actions=("straight", "left", "right"), hold_min_decisions=0)
+    maps = _wall_across_the_fan(paper_3d(), slice(20, 35))
+    res = dm.choose(tuple(maps), SPEED)
+    assert min(res.collision_probability.values()) > 0.5  # saturated
+    assert res.takeover
+    assert res.action == "left"
+
+
+def test_saturated_holds_a_committed_turn() -> None:
+    """A committed turn is held while everything is saturated, whatever the ranking says."""
+    dm = _maker(actions=("straight", "left", "right"), hold_min_decisions=0)
+    maps = empty_maps(paper_3d())
+    _block(maps, 2, slice(40, 44), 0.9)
+    _block(maps, 3, slice(40, 44), 0.3)  # a little to starboard: left is better
+    assert dm.choose(tuple(maps), SPEED).action == "left"
+    mirrored = _wall_across_the_fan(paper_3d(), slice(20, 35))[0][::-1].copy()  # long side to port
+    res = dm.choose((mirrored,), SPEED)
+    assert min(res.collision_probability.values()) > 0.5
+    assert res.best_action == "right"
+    assert res.action == "left"
+    assert res.side_reversals == 0
