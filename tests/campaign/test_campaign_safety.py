@@ -424,6 +424,33 @@ def test_the_targets_block_says_what_is_missed() -> None:
     assert "not measured" in "\n".join(safety_markdown(safety_summary(only_default, 0.3)))
 
 
+def test_a_missed_target_says_why() -> None:
+    """Unnecessary manoeuvres above 10 % list their first takeovers' causes; two avoiders
+    that both never collided cannot be told apart."""
+    table = _synthetic({})
+    rows = table.to_pylist()
+    off = [r for r in rows if r["avoider"] == "default" and r["straight_path_clearance_m"] == 3.0]
+    for k, r in enumerate(off[:60]):
+        r["takeover_count"] = 1
+        r["takeover_cause"] = ("centre_sector", "beside", "plan")[k % 3]
+    for r in rows:
+        if r["avoider"] == "threshold":
+            r["collided"] = False
+    s = safety_summary(pa.Table.from_pylist(rows, schema=SCHEMA), margin_m=0.3)
+    targets = {t["id"]: t for t in s["targets"]}
+    assert targets["unnecessary"]["met"] is False
+    assert s["pooled"]["default"]["unnecessary_causes"] == {
+        "plan": 20,
+        "centre_sector": 20,
+        "beside": 20,
+    }
+    assert "20 it lay in the centre sector" in targets["unnecessary"]["detail"]
+    assert targets["beats_threshold"]["met"] is False
+    assert "neither collided" in targets["beats_threshold"]["detail"]
+    assert targets["beats_paper"]["detail"] == ""
+    assert "neither collided" in "\n".join(safety_markdown(s))
+
+
 # ------------------------------------------------------------------ a tiny real campaign
 def test_a_tiny_safety_campaign_end_to_end(tmp_path: Path) -> None:
     t = toy_table(n_enc=2, layouts=("cross9",), on_track_fraction=1.0, on_track_offset_m=0.05)
@@ -454,6 +481,11 @@ def test_a_tiny_safety_campaign_end_to_end(tmp_path: Path) -> None:
         assert r["required_range_m"] > 0.0
         assert r["side_reversals"] is not None
         assert r["straight_path_clearance_m"] <= 0.0
+        if r["takeover_count"]:  # a pair dead ahead: in the centre sector, or the plan's
+            assert r["takeover_cause"] in ("centre_sector", "plan")
+            assert abs(r["takeover_bearing_deg"]) < 45.0
+        else:
+            assert r["takeover_cause"] is None
     by = {(r["avoider"], r["encounter"]): r for r in rows}
     assert {r["avoider"] for r in rows} == {"default", "paper", "threshold", "none"}
     assert by[("none", 0)]["avoidance"] is False

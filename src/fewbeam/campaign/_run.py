@@ -42,7 +42,11 @@ _METRICS = (
     "path_deviation_mean_m", "path_deviation_max_m", "mission_completed",
     "completion_time_s", "duration_s", "n_pings", "straight_path_clearance_m",
     "avoidable", "detection_range_m", "required_range_m", "side_reversals",
+    "takeover_cause", "takeover_bearing_deg",
 )  # fmt: skip
+
+#: ``takeover_cause`` values (see :func:`takeover_cause`).
+TAKEOVER_CAUSES = ("plan", "centre_sector", "beside")
 
 
 def _finite(x: Any) -> float | None:
@@ -66,7 +70,9 @@ def closed_loop_run(campaign: Campaign, spec: RunSpec) -> dict[str, Any]:
     - ``avoidable``, ``detection_range_m``, ``required_range_m``: whether the obstacle
       could be avoided at all (:mod:`._avoidability`);
     - ``side_reversals``: left-right switches of the avoidance
-      (:func:`fewbeam.scenario._metrics.side_reversals`).
+      (:func:`fewbeam.scenario._metrics.side_reversals`);
+    - ``takeover_cause`` / ``takeover_bearing_deg``: what the first takeover answered
+      (:func:`takeover_cause`), and the obstacle's bearing then (deg, + to starboard).
     """
     from fewbeam.campaign._avoidability import avoidability
     from fewbeam.scenario._metrics import run_metrics
@@ -108,6 +114,7 @@ def closed_loop_run(campaign: Campaign, spec: RunSpec) -> dict[str, Any]:
         "detection_range_m": avoid.detection_range_m,
         "required_range_m": avoid.required_range_m,
         "side_reversals": int(m["side_reversals"]),
+        **takeover_cause(record, setup, n_obstacle),
     }
 
 
@@ -193,3 +200,43 @@ def execute_run(
     ):
         row[key] = _finite(row[key])
     return row
+
+
+def takeover_cause(record: Any, setup: Any, n_obstacle: int) -> dict[str, Any]:
+    """Why the avoider first took control, from the decision and the geometry then.
+
+    - ``"plan"``: the helm's plan carried the risk (``P(a⁰)`` above the tolerance, more than
+      three times ``P(straight)``, which was within it): the plan turned, e.g. on a noisy
+      heading, towards something beside the track;
+    - ``"centre_sector"``: the obstacle's nearest point lay within half the centre beam's
+      azimuth width of the bow (the map's centre sector, which the straight path runs
+      through; ±5° for the 9-beam cross);
+    - ``"beside"``: it lay outside it: the straight path's risk came from another sector's
+      echo (leakage, the motion model's spreading, clutter or a boat).
+
+    Returns ``{"takeover_cause": None, "takeover_bearing_deg": None}`` without a takeover.
+    """
+    k = next((i for i, d in enumerate(record.decisions) if d.takeover), None)
+    if k is None or n_obstacle == 0:
+        return {"takeover_cause": None, "takeover_bearing_deg": None}
+    d = record.decisions[k]
+    tol = setup.avoider.decision.risk_tolerance
+    p_straight = float(d.collision_probability.get("straight", 0.0))
+    pos = record.position_ned_m[k]
+    t = float(record.ping_time_s[k])
+    targets = setup.world.targets[:n_obstacle]
+    j = int(np.argmin(record.target_clearance_m[k, :n_obstacle]))
+    near = np.asarray(targets[j].closest_point(np.asarray(pos, dtype=float), t), dtype=float)
+    rel = near - pos
+    bearing = float(np.arctan2(rel[1], rel[0]) - record.euler_rad[k, 2])
+    bearing = (bearing + np.pi) % (2.0 * np.pi) - np.pi
+    # The beam nearest the bow (the centre beam of the shipped layouts).
+    centre = min(setup.geometry.beams, key=lambda b: abs(b.azimuth_rad) + abs(b.elevation_rad))
+    half = 0.5 * centre.azimuth_width_rad
+    if d.plan_collision_probability > 3.0 * p_straight and p_straight <= tol:
+        cause = "plan"
+    elif abs(bearing) <= half:
+        cause = "centre_sector"
+    else:
+        cause = "beside"
+    return {"takeover_cause": cause, "takeover_bearing_deg": round(float(np.degrees(bearing)), 3)}

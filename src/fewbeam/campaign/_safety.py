@@ -14,7 +14,9 @@ Computed for every campaign (``summary.json``'s ``safety``), read in ``docs/camp
   survived; **side reversals** the mean per avoidable on-track run
   (:func:`fewbeam.scenario._metrics.side_reversals`) and the share with at least one;
 - the **targets** of issue 12, each with its measured value and ``met`` (``None`` when it
-  cannot be measured: the avoider is not in the campaign or has no such runs).
+  cannot be measured: the avoider is not in the campaign or has no such runs), and a
+  ``detail`` where the data say why one is missed: the first takeovers' causes of the
+  unnecessary manoeuvres (``takeover_cause``), or that neither avoider collided.
 """
 
 from __future__ import annotations
@@ -29,6 +31,7 @@ import pyarrow as pa
 
 from fewbeam.campaign._config import AVOIDER_KINDS
 from fewbeam.campaign._rates import wilson_interval
+from fewbeam.campaign._run import TAKEOVER_CAUSES
 
 __all__ = ["TARGETS", "safety_markdown", "safety_summary"]
 
@@ -78,6 +81,7 @@ class _Rows:
         self.took_over = np.array(_column(t, "takeover_count", 0), dtype=float) > 0
         self.avoidance = np.array(_column(t, "avoidance", True), dtype=bool)
         self.reversals = np.array(_column(t, "side_reversals", 0), dtype=float)
+        self.cause = np.array(_column(t, "takeover_cause", ""), dtype=object)
         avoidable = np.array(_column(t, "avoidable", True), dtype=bool)
         self.on_track = np.isfinite(straight) & (straight <= 0.0)
         self.off_track = np.isfinite(straight) & (straight > margin_m)
@@ -97,6 +101,10 @@ def _group(r: _Rows, mask: npt.NDArray[np.bool_]) -> dict[str, Any]:
         "unnecessary_manoeuvre": _rate(
             int((off & r.took_over & r.avoidance).sum()), int(off.sum())
         ),
+        "unnecessary_causes": {
+            c: int((off & r.took_over & r.avoidance & (r.cause == c)).sum())
+            for c in TAKEOVER_CAUSES
+        },
         "induced_collisions": int((mask & r.survivable & r.collided).sum()),
         "side_reversals_mean": _num(float(rev.mean())) if rev.size else None,
         "side_reversal_runs": _rate(int((rev > 0).sum()), n),
@@ -149,8 +157,22 @@ def safety_summary(table: pa.Table, margin_m: float) -> dict[str, Any]:
     }
 
 
-def _target(key: str, measured: Any, met: bool | None) -> dict[str, Any]:
-    return {"id": key, "requirement": TARGETS[key], "measured": measured, "met": met}
+def _target(key: str, measured: Any, met: bool | None, detail: str = "") -> dict[str, Any]:
+    return {
+        "id": key,
+        "requirement": TARGETS[key],
+        "measured": measured,
+        "met": met,
+        "detail": detail,
+    }
+
+
+#: What each takeover cause means, for a missed ``unnecessary`` target.
+_CAUSE_TEXT = {
+    "plan": "the helm's plan turned towards it",
+    "centre_sector": "it lay in the centre sector",
+    "beside": "it lay beside the centre sector (leakage, spreading, clutter or a boat)",
+}
 
 
 def _targets(rows: list[dict[str, Any]], pooled: dict[str, Any]) -> list[dict[str, Any]]:
@@ -173,7 +195,13 @@ def _targets(rows: list[dict[str, Any]], pooled: dict[str, Any]) -> list[dict[st
     else:
         out.append(_target("worst_cell", None, None))
     u = d["unnecessary_manoeuvre"]["rate"] if d else None
-    out.append(_target("unnecessary", u, None if u is None else u <= 0.10))
+    detail = ""
+    if d and u is not None and u > 0.10:
+        causes = d["unnecessary_causes"]
+        parts = [f"{n} {_CAUSE_TEXT[c]}" for c, n in causes.items() if n]
+        if parts:
+            detail = "first takeovers: " + "; ".join(parts)
+    out.append(_target("unnecessary", u, None if u is None else u <= 0.10, detail))
     for other in ("paper", "threshold"):
         o = pooled.get(other)
         o_lo = o["collision"]["ci95"][0] if o and o["collision"]["n"] else None
@@ -181,7 +209,11 @@ def _targets(rows: list[dict[str, Any]], pooled: dict[str, Any]) -> list[dict[st
             out.append(_target(f"beats_{other}", None, None))
         else:
             value = {"default_upper": hi, f"{other}_lower": o_lo}
-            out.append(_target(f"beats_{other}", value, hi < o_lo))
+            detail = ""
+            o_count = o["collision"]["count"] if o else None
+            if not hi < o_lo and c and c["count"] == 0 and o_count == 0:
+                detail = f"neither collided: these encounters cannot tell {other} from default"
+            out.append(_target(f"beats_{other}", value, hi < o_lo, detail))
     return out
 
 
@@ -234,9 +266,12 @@ def safety_markdown(safety: dict[str, Any]) -> list[str]:
             f"| {name} | {_fmt_rate(p['collision'])} | {_fmt_rate(p['unnecessary_manoeuvre'])} "
             f"| {p['induced_collisions']} | {_fmt_rate(p['side_reversal_runs'])} |"
         )
-    lines += ["", "### Targets", "", "| target | measured | |", "|---|---|---|"]
+    lines += ["", "### Targets", "", "| target | measured | | why |", "|---|---|---|---|"]
     for t in safety["targets"]:
         verdict = {True: "met", False: "**missed**", None: "not measured"}[t["met"]]
-        lines.append(f"| {t['requirement']} | {_fmt_measured(t['measured'])} | {verdict} |")
+        lines.append(
+            f"| {t['requirement']} | {_fmt_measured(t['measured'])} | {verdict} "
+            f"| {t.get('detail', '')} |"
+        )
     lines.append("")
     return lines

@@ -68,7 +68,7 @@ SCHEMA = pa.schema(
         ("mission_completed", _B), ("completion_time_s", _F), ("duration_s", _F),
         ("n_pings", _I),
         ("avoidable", _B), ("detection_range_m", _F), ("required_range_m", _F),
-        ("side_reversals", _I),
+        ("side_reversals", _I), ("takeover_cause", _S), ("takeover_bearing_deg", _F),
         ("wall_time_s", _F), ("cpu_time_s", _F), ("fewbeam_version", _S),
         ("status", _S), ("error", _S),
     ]
@@ -84,6 +84,8 @@ OPTIONAL_COLUMNS = (
     "detection_range_m",
     "required_range_m",
     "side_reversals",
+    "takeover_cause",
+    "takeover_bearing_deg",
 )
 
 
