@@ -243,6 +243,7 @@ def cmd_replay(
     *,
     boat_noise_rejection: bool = False,
     adaptive_sensitivity: bool = False,
+    planner: bool = False,
 ) -> int:
     """Replay a recorded run (log or bag) through the avoider with other settings."""
     from fewbeam.io._toml import parse_overrides
@@ -259,6 +260,7 @@ def cmd_replay(
         out_dir,
         boat_noise_rejection=boat_noise_rejection,
         adaptive_sensitivity=adaptive_sensitivity,
+        planner=planner,
     )
     _print_replay(summary, out_dir)
     return EXIT_OK
@@ -493,6 +495,14 @@ def _replay(
         bool,
         typer.Option("--adaptive-sensitivity", help="Also replay with adaptive sensitivity."),
     ] = False,
+    planner: Annotated[
+        bool,
+        typer.Option(
+            "--planner",
+            help="Keep the path planner (waypoint cost, helm's plan) from the log's mission; "
+            "default: purely reactive.",
+        ),
+    ] = False,
 ) -> None:
     """Replay a recorded mission through the avoider with other settings."""
     _finish(
@@ -504,6 +514,7 @@ def _replay(
             out,
             boat_noise_rejection=boat_noise_rejection,
             adaptive_sensitivity=adaptive_sensitivity,
+            planner=planner,
         ),
     )
 

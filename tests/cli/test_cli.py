@@ -175,3 +175,26 @@ def test_main_returns_exit_code(tmp_path: Path, capsys: pytest.CaptureFixture[st
     assert cli.main(["validate", str(path)]) == 2
     assert capsys.readouterr().err.count("\n") == 1
     assert cli.main(["--version"]) == 0
+
+
+def test_replay_planner_on_a_log_without_a_mission_exits_2(
+    runner: CliRunner, tmp_path: Path
+) -> None:
+    import numpy as np
+
+    from fewbeam.io import Navigation, Provenance, RunLog, write_run_log
+    from fewbeam.sonar import SonarGeometry
+
+    t = np.arange(20) * 0.1
+    lv = 60 + 10 * np.log10(np.random.default_rng(0).standard_exponential((20, 9, 219)))
+    log = RunLog(
+        SonarGeometry.paper_9beam(),
+        t,
+        Navigation(t, speed_mps=np.full(20, 1.5)),
+        Provenance("0", "doc", "2025-01-01T00:00:00+00:00"),
+        level_db=lv,
+    )
+    path = write_run_log(tmp_path / "run.nc", log)
+    result = invoke(runner, "replay", str(path), "--planner", "--out", str(tmp_path / "out"))
+    assert result.exit_code == 2
+    assert "no [mission] table" in result.stderr

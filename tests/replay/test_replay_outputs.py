@@ -195,3 +195,38 @@ def test_replay_log_needs_a_setting(short_log: RunLog) -> None:
 def test_a_missing_recording_is_an_input_error(tmp_path: Path) -> None:
     with pytest.raises(InputError, match="no such run log or bag"):
         load_recording(tmp_path / "nothing.nc")
+
+
+def test_the_replay_is_reactive_unless_the_planner_is_kept() -> None:
+    """With the planner the recorded mission's guidance is flown again along the recorded
+    navigation: the replay at the recorded settings makes the recorded run's decisions
+    (to the rounding of the stored levels); without it a⁰ is straight and there is no
+    waypoint cost, as in the paper's post-processing."""
+    from fewbeam.replay import planner_waypoints
+    from fewbeam.scenario import build_run_setup, load_scenario, record_to_run_log, run_closed_loop
+
+    sc = load_scenario("head_on_sphere", overrides={"scenario.duration_s": 40.0})
+    record = run_closed_loop(build_run_setup(sc))
+    log = record_to_run_log(record, created_utc="2026-01-01T00:00:00+00:00")
+    assert log.avoidance is not None
+    waypoints = planner_waypoints(log)
+    assert len(waypoints) == log.n_pings
+    first = waypoints[0]
+    assert first is not None
+    assert first.track_heading_rad == pytest.approx(0.0, abs=1e-9)  # the line runs north
+    assert first.cross_track_m == pytest.approx(0.0, abs=1e-6)
+    recorded = log.avoidance
+    kept = replay_log(log, [ReplaySetting(None)], planner=True).results[0].avoidance
+    reactive = replay_log(log, [ReplaySetting(None)]).results[0].avoidance
+    same = np.mean([a == b for a, b in zip(kept.action, recorded.action, strict=True)])
+    assert same > 0.95
+    assert int(kept.takeover.sum()) == int(recorded.takeover.sum())
+    assert int(reactive.takeover.sum()) < int(recorded.takeover.sum())
+
+
+def test_the_planner_needs_the_logs_mission(short_log: RunLog, tmp_path: Path) -> None:
+    with pytest.raises(InputError, match=r"no \[mission\] table"):
+        replay_log(short_log, [ReplaySetting(7.0)], planner=True)
+    path = write_run_log(tmp_path / "run.nc", short_log)
+    summary = replay(path, [7.0], out_dir=tmp_path / "out", figures=False)
+    assert summary["planner"] is False

@@ -19,6 +19,7 @@ from fewbeam.replay._core import (
     ReplayResult,
     SettingResult,
     TruthView,
+    planner_waypoints,
     replay_log,
     truth_view,
 )
@@ -43,6 +44,7 @@ __all__ = [
     "in_corridor_ned",
     "load_recording",
     "parse_sets",
+    "planner_waypoints",
     "replay",
     "replay_command",
     "replay_log",

@@ -52,9 +52,10 @@ def load_recording(path: str | os.PathLike[str]) -> RunLog:
     return import_bag(p) if _is_bag(p) else read_run_log(p)
 
 
-def replay_summary(result: ReplayResult, source: str) -> dict[str, Any]:
+def replay_summary(result: ReplayResult, source: str, planner: bool = False) -> dict[str, Any]:
     """The JSON summary of a replay (``docs/replay.md``): one entry per setting, plus the
-    recorded run's own entry first when the log has decisions."""
+    recorded run's own entry first when the log has decisions; ``planner`` records whether
+    the path planner was kept (:func:`~fewbeam.replay.replay_log`)."""
     log = result.log
     entries: list[dict[str, Any]] = []
     if result.recorded_metrics is not None:
@@ -67,6 +68,7 @@ def replay_summary(result: ReplayResult, source: str) -> dict[str, Any]:
         "n_pings": log.n_pings,
         "duration_s": round(log.n_pings * log.geometry.ping_interval_s, 6),
         "has_truth": result.truth is not None,
+        "planner": planner,
         "corridor_half_width_m": None
         if result.truth is None
         else result.truth.corridor_half_width_m,
@@ -85,6 +87,7 @@ def replay(
     figures: bool = True,
     snapshot_time_s: float | None = None,
     progress: Progress | None = None,
+    planner: bool = False,
 ) -> dict[str, Any]:
     """Replay a run log or bag at each sensitivity; write ``summary.json`` and figures.
 
@@ -103,8 +106,9 @@ def replay(
         More settings to replay beside the sensitivities.
     figures
         Write the figures.
-    snapshot_time_s, progress
-        As :func:`replay_log`.
+    snapshot_time_s, progress, planner
+        As :func:`replay_log` (``planner``: keep the path planner; default purely
+        reactive).
 
     Returns
     -------
@@ -134,7 +138,9 @@ def replay(
     if not settings:
         raise InputError("replay: give at least one sensitivity or setting")
     log = load_recording(path)
-    result = replay_log(log, settings, snapshot_time_s=snapshot_time_s, progress=progress)
+    result = replay_log(
+        log, settings, snapshot_time_s=snapshot_time_s, progress=progress, planner=planner
+    )
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     names: list[str] = []
@@ -142,7 +148,7 @@ def replay(
         from fewbeam.plots._replay import replay_figures
 
         names = replay_figures(result, out)
-    summary = replay_summary(result, str(path))
+    summary = replay_summary(result, str(path), planner)
     summary["figures"] = names
     write_json_atomic(out / "summary.json", summary)
     return summary
@@ -158,6 +164,7 @@ def replay_command(
     adaptive_sensitivity: bool = False,
     figures: bool = True,
     progress: Progress | None = None,
+    planner: bool = False,
 ) -> dict[str, Any]:
     """What ``fewbeam replay`` runs: the sensitivities, and the "beyond the paper" variants.
 
@@ -182,8 +189,9 @@ def replay_command(
         Add the variants described above.
     figures
         Write the figures.
-    progress
-        As :func:`replay_log`.
+    progress, planner
+        As :func:`replay_log` (``planner``: keep the path planner; the default is purely
+        reactive, as the paper's post-processing).
 
     Returns
     -------
@@ -205,5 +213,12 @@ def replay_command(
             )
         )
     return replay(
-        path, sens, overrides, out_dir, extra_settings=extra, figures=figures, progress=progress
+        path,
+        sens,
+        overrides,
+        out_dir,
+        extra_settings=extra,
+        figures=figures,
+        progress=progress,
+        planner=planner,
     )

@@ -2,8 +2,12 @@
 
 The vehicle's recorded path stays as it was: each ping of the log, with the navigation
 sample nearest to it in time, goes through a fresh :class:`fewbeam.Avoider` built from the
-setting, with no waypoint (as in the paper's post-processing, the path planner is left
-out of the cost: the commands are purely reactive). The decisions of each setting come
+setting, with no waypoint by default (as in the paper's post-processing, the path planner
+is left out of the cost: the commands are purely reactive, c = 0 in effect, and a⁰ is
+``straight``). With ``planner=True`` the mission guidance of the recorded run is flown
+again along the recorded navigation (:func:`planner_waypoints`): each ping gets the
+waypoint and the helm's line the closed loop gave the avoider, so the waypoint cost and
+the helm's plan as a⁰ come back. The decisions of each setting come
 back as an :class:`fewbeam.io.Avoidance` record beside the per-beam sensitivity in use,
 the beams flagged as noisy, the map at a chosen snapshot time and the metrics.
 """
@@ -19,7 +23,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from fewbeam.avoider import Avoider, AvoiderConfig, Decision
+from fewbeam.avoider import Avoider, AvoiderConfig, Decision, Waypoint
 from fewbeam.errors import InputError
 from fewbeam.io import Avoidance, RunLog
 from fewbeam.navigation import NavState
@@ -35,6 +39,7 @@ __all__ = [
     "SettingResult",
     "TruthView",
     "config_json",
+    "planner_waypoints",
     "recorded_metrics",
     "replay_log",
     "truth_view",
@@ -213,6 +218,67 @@ def _nav_states(log: RunLog) -> list[NavState | None]:
     return out
 
 
+def planner_waypoints(log: RunLog) -> list[Waypoint | None]:
+    """The waypoint the recorded run's mission guidance gave at every ping.
+
+    The mission is rebuilt from the log's scenario configuration
+    (``provenance.configuration_json``'s ``mission`` table, as :func:`fewbeam.scenario.
+    build_mission` reads it) and its line-of-sight guidance is updated at the recorded
+    navigation's position nearest each ping, as the closed loop does (the first segment
+    starts at the first position). A ping whose navigation has no finite position gets
+    ``None`` (no waypoint cost then).
+
+    Raises
+    ------
+    InputError
+        The log's configuration holds no valid scenario with a mission, or its navigation
+        has no north, east and depth.
+    """
+    from fewbeam.errors import ConfigError
+    from fewbeam.scenario import build_mission, scenario_from_dict
+    from fewbeam.vehicle import LOSGuidance, desired_pitch_to, heading_to
+
+    where = "replay with the path planner"
+    try:
+        config = json.loads(log.provenance.configuration_json)
+    except ValueError as exc:
+        raise InputError(f"{where}: the log's configuration_json is not JSON ({exc})") from None
+    if not isinstance(config, dict) or "mission" not in config:
+        raise InputError(
+            f"{where}: the log's configuration holds no [mission] table "
+            f"(source {log.provenance.source!r}); replay it without the planner"
+        )
+    try:
+        scenario = scenario_from_dict(config, source="run log configuration")
+        mission = build_mission(scenario)
+    except (ConfigError, InputError) as exc:
+        raise InputError(f"{where}: the log's mission cannot be rebuilt: {exc}") from None
+    nav = log.navigation
+    if nav.north_m is None or nav.east_m is None or nav.depth_m is None or nav.n_nav == 0:
+        raise InputError(f"{where}: the log's navigation has no north, east and depth")
+    guidance = LOSGuidance.from_mission(mission, lookahead_m=scenario.mission.lookahead_m)
+    idx = nav.nearest_index(log.ping_time_s)
+    out: list[Waypoint | None] = []
+    for i in idx.tolist():
+        pos = np.array([nav.north_m[i], nav.east_m[i], nav.depth_m[i]], dtype=np.float64)
+        if not np.isfinite(pos).all():
+            out.append(None)
+            continue
+        track = guidance.update(pos)
+        active = guidance.active_waypoint
+        out.append(
+            Waypoint(
+                heading_to(pos, active),
+                desired_pitch_to(pos, active),
+                track_heading_rad=track.track_heading_rad,
+                cross_track_m=track.cross_track_m,
+                lookahead_m=guidance.lookahead_m,
+                depth_error_m=track.depth_m - float(pos[2]),
+            )
+        )
+    return out
+
+
 def _beam_cells(avoider: Avoider) -> list[tuple[int, int, int, int]]:
     """``(grid index, j, k, beam row)`` for every observed sector of every grid."""
     out = []
@@ -272,11 +338,12 @@ class _Pass:
         i: int,
         ping: Ping,
         nav: NavState | None,
+        waypoint: Waypoint | None,
         truth: TruthView | None,
         snapshot_index: int | None,
     ) -> None:
         av = self.avoider
-        d = av.step(ping, nav, None)
+        d = av.step(ping, nav, waypoint)
         self.decisions.append(d)
         self.sens[i] = av.sensitivity_db
         for name in d.health.noisy_beams:
@@ -418,6 +485,7 @@ def replay_log(
     snapshot_time_s: float | None = None,
     corridor_half_width_m: float | None = None,
     progress: Progress | None = None,
+    planner: bool = False,
 ) -> ReplayResult:
     """Re-run the avoider open loop on a log's pings and navigation, once per setting.
 
@@ -439,6 +507,10 @@ def replay_log(
         Of the false-alarm corridor; default the log's scenario configuration's, else 10 m.
     progress
         Called as ``progress(done, total)`` with ping-steps done over all settings.
+    planner
+        Keep the path planner: give every ping the waypoint and line the recorded run's
+        mission guidance gave (:func:`planner_waypoints`). Default ``False``: purely
+        reactive, as the paper's post-processing.
 
     Returns
     -------
@@ -447,7 +519,8 @@ def replay_log(
     Raises
     ------
     InputError
-        No settings, or a log without pings.
+        No settings, a log without pings, or (``planner``) a log without a mission or
+        positions.
     ConfigError
         A setting's override is unknown or invalid.
 
@@ -477,12 +550,14 @@ def replay_log(
     snap = _snapshot_index(log, truth, snapshot_time_s)
     levels = log.levels_db()
     navs = _nav_states(log)
+    waypoints: list[Waypoint | None] = planner_waypoints(log) if planner else [None] * log.n_pings
     total = len(settings) * log.n_pings
     passes = [_Pass(log, s, c) for s, c in zip(settings, configs, strict=True)]
     done = 0
     for p in passes:
         for i in range(log.n_pings):
-            p.step(i, Ping(float(log.ping_time_s[i]), levels[i]), navs[i], truth, snap)
+            ping = Ping(float(log.ping_time_s[i]), levels[i])
+            p.step(i, ping, navs[i], waypoints[i], truth, snap)
             done += 1
             if progress is not None and (done % 200 == 0 or done == total):
                 progress(done, total)
@@ -493,7 +568,7 @@ def replay_log(
         ]
         if firsts:
             snap = min(firsts)
-            results = [_with_snapshot(log, r, navs, levels, snap) for r in results]
+            results = [_with_snapshot(log, r, navs, waypoints, levels, snap) for r in results]
     return ReplayResult(
         log=log,
         results=tuple(results),
@@ -504,11 +579,16 @@ def replay_log(
 
 
 def _with_snapshot(
-    log: RunLog, result: SettingResult, navs: list[NavState | None], levels: FloatArray, snap: int
+    log: RunLog,
+    result: SettingResult,
+    navs: list[NavState | None],
+    waypoints: list[Waypoint | None],
+    levels: FloatArray,
+    snap: int,
 ) -> SettingResult:
     """Re-run a setting up to ``snap`` (the avoider is deterministic) to take its map."""
     av = Avoider(log.geometry, result.config)
     for i in range(snap + 1):
-        av.step(Ping(float(log.ping_time_s[i]), levels[i]), navs[i], None)
+        av.step(Ping(float(log.ping_time_s[i]), levels[i]), navs[i], waypoints[i])
     occ = {k: v.copy() for k, v in av.occupancy().items()}
     return dataclasses.replace(result, snapshot=occ)
