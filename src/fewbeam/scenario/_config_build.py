@@ -437,7 +437,7 @@ def build_avoider_config(sc: Scenario) -> AvoiderConfig:
     >>> from fewbeam.scenario._config_load import load_scenario
     >>> cfg = build_avoider_config(load_scenario("claytor"))
     >>> cfg.representation, cfg.measurement.sensitivity_db, cfg.decision.vehicle_radius_m
-    ('2x2d', 7.0, 0.15)
+    ('2x2d', 10.0, 0.15)
     """
     a = sc.avoider
     radius = a.vehicle_radius_m if a.vehicle_radius_m is not None else sc.vehicle.hull_radius_m
