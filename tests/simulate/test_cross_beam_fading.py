@@ -175,7 +175,9 @@ def test_bottom_reverberation_of_stacked_beams_is_correlated_like_its_ring(
     first: int, last: int
 ) -> None:
     # V-2 and V-1 see the bottom through the same ring of directions in every range bin.
-    world = World(Water(volume_scattering_db=-120.0), Seafloor(27.0), Surface(3.0))
+    # Calm water (1 m/s wind), so that the surface heard in their side lobes stays below the
+    # bottom in these bins.
+    world = World(Water(volume_scattering_db=-120.0), Seafloor(27.0), Surface(1.0))
     sim = _sim(world)
     pose = Pose((0.0, 0.0, 10.0))
     lv = sim.expected_levels(pose, 0.0)
@@ -184,7 +186,8 @@ def test_bottom_reverberation_of_stacked_beams_is_correlated_like_its_ring(
     ks = np.arange(first, last)
     total = 10 ** (lv.total_db / 10)
     floor = 10 ** (lv.seafloor_db / 10)
-    assert np.all(floor[[b, c]][:, ks] > 30 * (total[[b, c]][:, ks] - floor[[b, c]][:, ks]))
+    # The bottom dominates (the rest, diluting the correlation, is in ``expected``).
+    assert np.all(floor[[b, c]][:, ks] > 10 * (total[[b, c]][:, ks] - floor[[b, c]][:, ks]))
     pulse_m = 0.5 * sim.sound_speed_mps(pose) * sim.pulse_length_s(pose)
     rho = np.array([_bottom_rho(pair, int(k), 17.0, pulse_m) for k in ks])
     dilution = floor[b, ks] * floor[c, ks] / (total[b, ks] * total[c, ks])

@@ -152,7 +152,9 @@ def test_pitching_down_brings_the_bottom_closer_in_the_centre_beam() -> None:
 
 
 def test_boat_noise_raises_every_range_of_the_beams_facing_it() -> None:
-    quiet = World(Water(), Seafloor(27.0), Surface(3.0))
+    # Calm water (1 m/s wind): the surface reverberation V+1 hears far out stays below the
+    # boat's noise (at 3 m/s Chapman & Harris give the far bins ~110 dB of reverberation).
+    quiet = World(Water(), Seafloor(27.0), Surface(1.0))
     # A boat crossing ahead at the surface, 35 m away: elevation ≈ 15° (V+1's axis).
     boat = Boat(
         ((35.0, -100.0), (35.0, 100.0)), speed_mps=8.0, start_time_s=0.0, source_level_1khz_db=145.0
@@ -172,11 +174,14 @@ def test_boat_noise_raises_every_range_of_the_beams_facing_it() -> None:
     assert np.all(np.convolve(rise[v1], np.ones(9) / 9, "valid")[100:] > 3.0)
     # Facing away (down), V-2 sees the boat 50° off its axis, in the far side lobes.
     assert np.median(rise[GEOMETRY.beam_index("V-2"), far]) < 1.0
-    # The side beams hear it through their first side lobe (-17.6 dB one-way), far less.
-    for name in ("H-2", "H+2"):
-        assert np.median(rise[GEOMETRY.beam_index(name), far]) < np.median(rise[v1, far]) - 8.0
-    # Noise is not range-gated: flat across bins in the expected levels.
+    # The side beams hear it through their first side lobe (-17.6 dB one-way), far less:
+    # the boat's share of the expected noise, beam by beam.
     lv = sim_loud.expected_levels(pose, t)
+    lv_quiet = _sim(quiet).expected_levels(pose, t)
+    boat_db = 10 * np.log10(10 ** (lv.noise_db[:, 0] / 10) - 10 ** (lv_quiet.noise_db[:, 0] / 10))
+    for name in ("H-2", "H+2"):
+        assert boat_db[GEOMETRY.beam_index(name)] < boat_db[v1] - 8.0
+    # Noise is not range-gated: flat across bins in the expected levels.
     assert np.ptp(lv.noise_db[v1]) == 0.0
     # The boat is silent before it starts.
     lv0 = sim_loud.expected_levels(pose, -1.0)

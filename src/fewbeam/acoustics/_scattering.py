@@ -76,13 +76,17 @@ def chapman_harris_surface_backscatter_db(
 ) -> FloatArray:
     """Sea-surface backscattering strength of Chapman & Harris (1962).
 
-    In the form given by Urick (1983), eq. 8.14, with θ the grazing angle in degrees, w the
-    wind speed in knots and f the frequency in kHz:
+    In the form given by Urick (1983), eq. 8.14, with θ the grazing angle in degrees, v the
+    wind speed in knots and f the frequency **in Hz** (the units of Chapman & Harris's fit):
 
     .. math::
 
         S_s = 3.3 \\beta \\log_{10}(\\theta / 30) - 42.4 \\log_{10} \\beta + 2.6,
-        \\qquad \\beta = 107 (w f^{1/3})^{-0.58}
+        \\qquad \\beta = 158 (v f^{1/3})^{-0.58}
+
+    With f in kHz the constant is ``158 · 10^(−0.58) = 41.6``, not 158: an earlier version of
+    this function used 107 with kHz, which made ``S_s`` about 17 dB too weak at 3.2 kHz and
+    10 kn at 30° (−54.7 instead of −37.3 dB) and more at lower grazing angles.
 
     Parameters
     ----------
@@ -120,7 +124,7 @@ def chapman_harris_surface_backscatter_db(
     Examples
     --------
     >>> round(float(chapman_harris_surface_backscatter_db(math.radians(30.0), 5.0, 1e3)), 2)
-    -59.16
+    -41.74
     """
     where = "chapman_harris_surface_backscatter_db"
     g = as_float_array(
@@ -132,8 +136,7 @@ def chapman_harris_surface_backscatter_db(
     f = as_float_array(frequency_hz, "frequency_hz", where, minimum=0.0, strict_minimum=True)
     theta_deg = np.degrees(g)
     w_kn = w * _KNOTS_PER_MPS
-    f_khz = f / 1e3
-    beta = 107.0 * (w_kn * np.cbrt(f_khz)) ** -0.58
+    beta = 158.0 * (w_kn * np.cbrt(f)) ** -0.58  # knots and Hz, as fitted
     return result(3.3 * beta * np.log10(theta_deg / 30.0) - 42.4 * np.log10(beta) + 2.6)
 
 

@@ -30,18 +30,38 @@ def test_lambert_normal_incidence_and_shape() -> None:
     assert lambert_backscatter_db(g, np.array([[-27.0], [-30.0]])).shape == (2, 3)
 
 
-def chapman_harris_by_hand(theta_deg: float, wind_kn: float, f_khz: float) -> float:
-    beta = 107.0 * (wind_kn * f_khz ** (1.0 / 3.0)) ** -0.58
+def chapman_harris_by_hand(theta_deg: float, wind_kn: float, f_hz: float) -> float:
+    """Urick (1983) eq. 8.14 as printed: θ in degrees, v in knots, f in Hz."""
+    beta = 158.0 * (wind_kn * f_hz ** (1.0 / 3.0)) ** -0.58
     return 3.3 * beta * math.log10(theta_deg / 30.0) - 42.4 * math.log10(beta) + 2.6
 
 
+KNOTS = 1852.0 / 3600.0  # m/s per knot
+
+
 def test_chapman_harris_against_the_printed_formula() -> None:
-    knots = 1852.0 / 3600.0  # m/s per knot
-    for theta, w_kn, f in ((5.0, 10.0, 1.0), (30.0, 20.0, 6.4), (15.0, 5.0, 200.0)):
-        got = chapman_harris_surface_backscatter_db(math.radians(theta), w_kn * knots, f * 1e3)
-        assert got == pytest.approx(chapman_harris_by_hand(theta, w_kn, f), abs=1e-9)
+    for theta, w_kn, f_khz in ((5.0, 10.0, 1.0), (30.0, 20.0, 6.4), (15.0, 5.0, 200.0)):
+        got = chapman_harris_surface_backscatter_db(math.radians(theta), w_kn * KNOTS, f_khz * 1e3)
+        assert got == pytest.approx(chapman_harris_by_hand(theta, w_kn, f_khz * 1e3), abs=1e-9)
     out = chapman_harris_surface_backscatter_db(np.radians([[5.0], [20.0]]), [2.0, 8.0, 15.0], 2e5)
     assert out.shape == (2, 3)
+
+
+def test_chapman_harris_takes_hertz_and_knots() -> None:
+    """At 30° the log term vanishes: S = 2.6 − 42.4 log10 β. At 3.2 kHz and 10 kn,
+    β = 158 (10 · 3200^(1/3))^−0.58 = 8.71 and S = −37.3 dB; the kHz form of the same fit
+    has the constant 158 · 10^−0.58 = 41.6. The constant 107 with kHz (an earlier version)
+    gives −54.7 dB, 17.4 dB too weak."""
+    s = float(chapman_harris_surface_backscatter_db(math.radians(30.0), 10.0 * KNOTS, 3.2e3))
+    assert s == pytest.approx(-37.30, abs=0.01)
+    beta_khz = 158.0 * 10.0**-0.58 * (10.0 * 3.2 ** (1.0 / 3.0)) ** -0.58
+    assert s == pytest.approx(2.6 - 42.4 * math.log10(beta_khz), abs=1e-9)
+    old = 2.6 - 42.4 * math.log10(107.0 * (10.0 * 3.2 ** (1.0 / 3.0)) ** -0.58)
+    assert s - old == pytest.approx(17.4, abs=0.05)
+    # Stronger with wind and frequency at a given grazing angle (β falls).
+    calm = chapman_harris_surface_backscatter_db(math.radians(10.0), 2.0, 3.2e3)
+    windy = chapman_harris_surface_backscatter_db(math.radians(10.0), 10.0, 3.2e3)
+    assert windy > calm
 
 
 @settings(max_examples=50, deadline=None)
