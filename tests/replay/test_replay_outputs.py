@@ -50,6 +50,7 @@ ENTRY_KEYS = {
     "first_map_detection_range_m",
     "adaptive_sensitivity",
     "boat_noise_rejection",
+    "snapshot_beams",
 }
 
 
@@ -232,3 +233,20 @@ def test_the_planner_needs_the_logs_mission(short_log: RunLog, tmp_path: Path) -
     path = write_run_log(tmp_path / "run.nc", short_log)
     summary = replay(path, [7.0], out_dir=tmp_path / "out", figures=False)
     assert summary["planner"] is False
+
+
+def test_the_summary_lists_the_beams_holding_the_target_at_the_snapshot(tmp_path: Path) -> None:
+    """The paper's 21 m table, per setting: the beams whose cells hold the target then."""
+    log = synthetic_log(seed=5, duration_s=30.0)
+    src = write_run_log(tmp_path / "run.nc", log)
+    summary = replay(src, (4.0, 10.0), [], tmp_path / "out", figures=False)
+    assert summary["snapshot_target_range_m"] is not None
+    assert summary["snapshot_target_range_m"] == pytest.approx(21.0, abs=0.5)
+    entries = summary["entries"]
+    assert entries[0]["label"] == "recorded run"
+    assert entries[0]["snapshot_beams"] is None
+    names = set(log.geometry.beam_names)
+    for e in entries[1:]:
+        assert set(e["snapshot_beams"]) <= names
+    # The lower threshold holds the target in at least as many beams.
+    assert set(entries[1]["snapshot_beams"]) >= set(entries[2]["snapshot_beams"])

@@ -59,8 +59,10 @@ def replay_summary(result: ReplayResult, source: str, planner: bool = False) -> 
     log = result.log
     entries: list[dict[str, Any]] = []
     if result.recorded_metrics is not None:
-        entries.append(result.recorded_metrics)
-    entries += [r.metrics for r in result.results]
+        entries.append({**result.recorded_metrics, "snapshot_beams": None})  # no map recorded
+    for r in result.results:
+        beams = result.snapshot_beams(r)
+        entries.append({**r.metrics, "snapshot_beams": beams})
     return {
         "source": source,
         "fewbeam_version": __version__,
@@ -73,6 +75,9 @@ def replay_summary(result: ReplayResult, source: str, planner: bool = False) -> 
         if result.truth is None
         else result.truth.corridor_half_width_m,
         "snapshot_time_s": result.snapshot_time_s,
+        "snapshot_target_range_m": None
+        if result.snapshot_target_range_m is None
+        else round(result.snapshot_target_range_m, 3),
         "entries": entries,
     }
 

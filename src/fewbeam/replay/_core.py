@@ -195,6 +195,35 @@ class ReplayResult:
     recorded_metrics: dict[str, Any] | None
 
     @property
+    def snapshot_target_range_m(self) -> float | None:
+        """Range from the vehicle to the target at the snapshot ping (m), without truth ``None``."""
+        if self.snapshot_index is None or self.truth is None:
+            return None
+        r = float(self.truth.target_range_m[self.snapshot_index])
+        return r if np.isfinite(r) else None
+
+    def snapshot_beams(self, result: SettingResult) -> list[str] | None:
+        """The beams whose map cells hold the target at the snapshot (the paper's 21 m table).
+
+        A beam holds it when one of its sectors' cells within ``DETECTION_WINDOW_M`` of the
+        target's range at the snapshot is above ``DETECTION_PROBABILITY`` (the detection rule
+        of the per-beam ``detection`` table). ``None`` without a snapshot or truth.
+        """
+        r = self.snapshot_target_range_m
+        if r is None or result.snapshot is None:
+            return None
+        avoider = Avoider(self.log.geometry, result.config)
+        names = self.log.geometry.beam_names
+        held: set[int] = set()
+        for gi, j, k, b in _beam_cells(avoider):
+            grid = avoider.map.grids[gi]
+            near = np.abs(grid.grid.range_centres_m - r) <= DETECTION_WINDOW_M
+            probs = result.snapshot[grid.grid.kind]
+            if near.any() and float(probs[j, k, near].max()) > DETECTION_PROBABILITY:
+                held.add(b)
+        return [names[b] for b in sorted(held)]
+
+    @property
     def snapshot_time_s(self) -> float | None:
         """Time of the snapshot ping (s)."""
         return (
