@@ -361,25 +361,25 @@ class DecisionMaker:
         if cached is not None:
             return cached
         cfg = self._config
-        speed = min(key * cfg.speed_step_mps, cfg.max_speed_mps)
-        ts = self._ensemble.plan_at_speed(
-            speed,
-            horizon_s=cfg.horizon_at(speed, self._max_range_m),
-            step_m=self._step_m,
-            track_yaw_rad=pk[1] * _PLAN_YAW_STEP_RAD,
-            cross_track_m=pk[2] * _PLAN_CROSS_STEP_M if math.isfinite(la) else 0.0,
-            lookahead_m=float(pk[3]) if math.isfinite(la) else math.inf,
-            pitch_cmd_rad=pk[4] * _PLAN_PITCH_STEP_RAD,
+        quantised = HelmPlan(
+            pk[1] * _PLAN_YAW_STEP_RAD,
+            pk[2] * _PLAN_CROSS_STEP_M if math.isfinite(la) else 0.0,
+            float(pk[3]) if math.isfinite(la) else math.inf,
+            pk[4] * _PLAN_PITCH_STEP_RAD,
         )
-        op = self._sweep_like_straight(ts.points_m[0])
+        paths = self._plan_paths(min(key * cfg.speed_step_mps, cfg.max_speed_mps), quantised)
+        op = self._sweep_like_straight(paths)
         op.sort_indices()
         self._plan_cache.put(pk, op)
         return op
 
     def plan_trajectories(self, speed_mps: float, plan: HelmPlan) -> npt.NDArray[np.float64]:
         """The helm plan's sampled trajectories at a speed, ``(n_trajectories, n_t, 3)`` (m)."""
+        return self._plan_paths(self._check_speed(speed_mps), plan)
+
+    def _plan_paths(self, speed: float, plan: HelmPlan) -> npt.NDArray[np.float64]:
+        """The plan's trajectories at ``speed`` over the horizon, ``(n_trajectories, n_t, 3)``."""
         cfg = self._config
-        speed = self._check_speed(speed_mps)
         ts = self._ensemble.plan_at_speed(
             speed,
             horizon_s=cfg.horizon_at(speed, self._max_range_m),

@@ -26,6 +26,7 @@ import numpy.typing as npt
 from fewbeam.avoider import Avoider, AvoiderConfig, Decision, Waypoint
 from fewbeam.errors import InputError
 from fewbeam.io import Avoidance, RunLog
+from fewbeam.map import PolarMap
 from fewbeam.navigation import NavState
 from fewbeam.replay._metrics import decision_metrics, in_corridor_ned, target_ranges_m
 from fewbeam.replay._settings import ReplaySetting, avoider_config, config_from_settings_json
@@ -212,15 +213,10 @@ class ReplayResult:
         r = self.snapshot_target_range_m
         if r is None or result.snapshot is None:
             return None
-        avoider = Avoider(self.log.geometry, result.config)
+        polar_map = PolarMap(self.log.geometry, result.config.representation)
+        probs = [result.snapshot[g.grid.kind] for g in polar_map.grids]
+        held = _beams_holding(polar_map, probs, _beam_cells(polar_map), r)
         names = self.log.geometry.beam_names
-        held: set[int] = set()
-        for gi, j, k, b in _beam_cells(avoider):
-            grid = avoider.map.grids[gi]
-            near = np.abs(grid.grid.range_centres_m - r) <= DETECTION_WINDOW_M
-            probs = result.snapshot[grid.grid.kind]
-            if near.any() and float(probs[j, k, near].max()) > DETECTION_PROBABILITY:
-                held.add(b)
         return [names[b] for b in sorted(held)]
 
     @property
@@ -265,7 +261,7 @@ def planner_waypoints(log: RunLog) -> list[Waypoint | None]:
     """
     from fewbeam.errors import ConfigError
     from fewbeam.scenario import build_mission, scenario_from_dict
-    from fewbeam.vehicle import LOSGuidance, desired_pitch_to, heading_to
+    from fewbeam.vehicle import LOSGuidance, avoider_waypoint
 
     where = "replay with the path planner"
     try:
@@ -293,25 +289,30 @@ def planner_waypoints(log: RunLog) -> list[Waypoint | None]:
         if not np.isfinite(pos).all():
             out.append(None)
             continue
-        track = guidance.update(pos)
-        active = guidance.active_waypoint
-        out.append(
-            Waypoint(
-                heading_to(pos, active),
-                desired_pitch_to(pos, active),
-                track_heading_rad=track.track_heading_rad,
-                cross_track_m=track.cross_track_m,
-                lookahead_m=guidance.lookahead_m,
-                depth_error_m=track.depth_m - float(pos[2]),
-            )
-        )
+        out.append(avoider_waypoint(guidance, guidance.update(pos), pos))
     return out
 
 
-def _beam_cells(avoider: Avoider) -> list[tuple[int, int, int, int]]:
+def _beams_holding(
+    polar_map: PolarMap,
+    probs: Sequence[FloatArray],
+    cells: Sequence[tuple[int, int, int, int]],
+    range_m: float,
+) -> set[int]:
+    """Beams (rows) with a cell within ``DETECTION_WINDOW_M`` of ``range_m`` above
+    ``DETECTION_PROBABILITY``: the replay's detection rule."""
+    held: set[int] = set()
+    for gi, j, k, b in cells:
+        near = np.abs(polar_map.grids[gi].grid.range_centres_m - range_m) <= DETECTION_WINDOW_M
+        if near.any() and float(probs[gi][j, k, near].max()) > DETECTION_PROBABILITY:
+            held.add(b)
+    return held
+
+
+def _beam_cells(polar_map: PolarMap) -> list[tuple[int, int, int, int]]:
     """``(grid index, j, k, beam row)`` for every observed sector of every grid."""
     out = []
-    for gi, g in enumerate(avoider.map.grids):
+    for gi, g in enumerate(polar_map.grids):
         sb = g.grid.sector_beam
         for j in range(sb.shape[0]):
             for k in range(sb.shape[1]):
@@ -354,7 +355,7 @@ class _Pass:
         self.setting = setting
         self.config = config
         self.avoider = Avoider(log.geometry, config)
-        self.cells = _beam_cells(self.avoider)
+        self.cells = _beam_cells(self.avoider.map)
         self.decisions: list[Decision] = []
         self.sens = np.empty((log.n_pings, log.geometry.n_beams))
         self.noisy = np.zeros((log.n_pings, log.geometry.n_beams), dtype=np.bool_)
@@ -380,13 +381,10 @@ class _Pass:
         if i == snapshot_index:
             self.snapshot = {k: v.copy() for k, v in av.occupancy().items()}
         if truth is not None and truth.in_corridor[i] and (self.detection < 0).any():
-            r = float(truth.target_range_m[i])
             probs = [g.probability() for g in av.map.grids]
-            centres = av.map.grids[0].grid.range_centres_m
-            near = np.abs(centres - r) <= DETECTION_WINDOW_M
-            for gi, j, k, b in self.cells:
-                hit = near.any() and float(probs[gi][j, k, near].max()) > DETECTION_PROBABILITY
-                if self.detection[b] < 0 and hit:
+            held = _beams_holding(av.map, probs, self.cells, float(truth.target_range_m[i]))
+            for b in held:
+                if self.detection[b] < 0:
                     self.detection[b] = i
 
     def result(self, truth: TruthView | None) -> SettingResult:

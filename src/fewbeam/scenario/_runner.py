@@ -26,7 +26,7 @@ from typing import Literal
 import numpy as np
 import numpy.typing as npt
 
-from fewbeam.avoider import Avoider, AvoiderConfig, Decision, Waypoint
+from fewbeam.avoider import Avoider, AvoiderConfig, Decision
 from fewbeam.errors import ConfigError
 from fewbeam.navigation import NavState
 from fewbeam.simulate import PingSimulator, Pose, SonarAcoustics
@@ -39,8 +39,7 @@ from fewbeam.vehicle import (
     Setpoints,
     Vehicle,
     VehicleState,
-    desired_pitch_to,
-    heading_to,
+    avoider_waypoint,
 )
 from fewbeam.world import World
 
@@ -292,15 +291,7 @@ def run_closed_loop(
         nav = _navigation(state, altitude, setup.navigation_noise, rng_nav)
         # The helm's plan: the guidance's line and the vehicle's offset from it (a⁰).
         track = guidance.update(state.position_ned_m)
-        active = guidance.active_waypoint
-        waypoint = Waypoint(
-            heading_to(state.position_ned_m, active),
-            desired_pitch_to(state.position_ned_m, active),
-            track_heading_rad=track.track_heading_rad,
-            cross_track_m=track.cross_track_m,
-            lookahead_m=guidance.lookahead_m,
-            depth_error_m=track.depth_m - state.depth_m,
-        )
+        waypoint = avoider_waypoint(guidance, track, state.position_ned_m)
         background = simulator.background_db(pose, t) if use_model_background else None
         decision = avoider.step(ping, nav, waypoint, background_db=background)
 

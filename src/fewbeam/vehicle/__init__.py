@@ -1,7 +1,13 @@
 """Vehicle models, autopilots, guidance and missions (above the onboard core)."""
 
 from fewbeam.vehicle._autopilot import Remus100Autopilot, Remus100AutopilotGains, Remus100Vehicle
-from fewbeam.vehicle._guidance import GuidanceOutput, LOSGuidance, desired_pitch_to, heading_to
+from fewbeam.vehicle._guidance import (
+    GuidanceOutput,
+    LOSGuidance,
+    avoider_waypoint,
+    desired_pitch_to,
+    heading_to,
+)
 from fewbeam.vehicle._helm import ACTIONS, AvoidanceHelm
 from fewbeam.vehicle._kinematic import KinematicParams, KinematicVehicle
 from fewbeam.vehicle._mission import Mission, lawnmower
@@ -31,6 +37,7 @@ __all__ = [
     "TrajectoryFit",
     "Vehicle",
     "VehicleState",
+    "avoider_waypoint",
     "desired_pitch_to",
     "fit_held_manoeuvres",
     "heading_to",

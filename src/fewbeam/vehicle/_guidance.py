@@ -8,11 +8,12 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
+from fewbeam.avoider import Waypoint
 from fewbeam.errors import ConfigError, InputError
 from fewbeam.vehicle._mission import Mission, check_waypoints
 from fewbeam.vehicle._state import Setpoints, VehicleState, check_positive
 
-__all__ = ["GuidanceOutput", "LOSGuidance", "desired_pitch_to", "heading_to"]
+__all__ = ["GuidanceOutput", "LOSGuidance", "avoider_waypoint", "desired_pitch_to", "heading_to"]
 
 
 def _point(value: npt.ArrayLike, name: str) -> tuple[float, float, float]:
@@ -241,3 +242,24 @@ class LOSGuidance:
             raise InputError(f"setpoints: state must be VehicleState, got {type(state).__name__}")
         out = self.update(state.position_ned_m)
         return Setpoints(heading_rad=out.heading_rad, depth_m=out.depth_m, speed_mps=self.speed_mps)
+
+
+def avoider_waypoint(
+    guidance: LOSGuidance, track: GuidanceOutput, position_ned_m: npt.ArrayLike
+) -> Waypoint:
+    """The avoider's view of the helm's plan at a position, ``track = guidance.update(...)``.
+
+    The direction to the active waypoint, the line the guidance follows, the vehicle's
+    offset from it, the look-ahead and the depth error: the closed loop's and the replay's
+    ``a⁰`` (:class:`fewbeam.avoider.Waypoint`).
+    """
+    p = np.asarray(position_ned_m, dtype=np.float64)
+    active = guidance.active_waypoint
+    return Waypoint(
+        heading_to(p, active),
+        desired_pitch_to(p, active),
+        track_heading_rad=track.track_heading_rad,
+        cross_track_m=track.cross_track_m,
+        lookahead_m=guidance.lookahead_m,
+        depth_error_m=track.depth_m - float(p[2]),
+    )
