@@ -42,13 +42,39 @@ from fewbeam.motion import (
 from fewbeam.navigation import NavState
 from fewbeam.sonar import Ping, SonarGeometry
 
-__all__ = ["Avoider", "AvoiderConfig", "Decision", "Health", "HealthFlag", "Waypoint"]
+__all__ = [
+    "PAPER_METHOD",
+    "Avoider",
+    "AvoiderConfig",
+    "Decision",
+    "Health",
+    "HealthFlag",
+    "Waypoint",
+]
 
 FloatArray = npt.NDArray[np.float64]
 #: Samples with a log-likelihood ratio above this (nats) are not learnt as background.
 _EXCLUDE_LLR = 5.0
 Representation = Literal["2x2d", "3d"]
 BackgroundSource = Literal["estimated", "model"]
+
+#: The paper's method as dotted :class:`AvoiderConfig` changes: per-beam evidence, ``a⁰`` =
+#: hold the heading, a memoryless choice and none of the avoidance additions of issue 12
+#: (side commitment, hold, distance horizon, saturation rule, boat-noise rejection). The
+#: blanking range is left as it is: it belongs to the sonar (its transmit and ring-down),
+#: not to the method; :meth:`AvoiderConfig.paper` also removes it.
+PAPER_METHOD: Mapping[str, object] = MappingProxyType(
+    {
+        "measurement.attribution": "per_beam",
+        "decision.a0": "hold_heading",
+        "decision.commit_side": False,
+        "decision.hold_min_decisions": 0,
+        "decision.release_factor": 1.0,
+        "decision.horizon_min_m": 0.0,
+        "decision.saturation_probability": 1.0,
+        "boat_noise_rejection": False,
+    }
+)
 
 
 @dataclass(frozen=True)
@@ -264,7 +290,7 @@ class AvoiderConfig:
         release at the takeover tolerance (``hold_min_decisions = 0``,
         ``release_factor = 1``), a horizon in time only (``horizon_min_m = 0``), no
         blanking range and no boat-noise rejection: fewbeam's behaviour before the
-        avoidance work of issue 12.
+        avoidance work of issue 12 (:data:`PAPER_METHOD` and ``decision.blanking_m = 0``).
 
         Keyword arguments are dotted changes as for :meth:`replace`.
 
@@ -272,18 +298,7 @@ class AvoiderConfig:
         >>> cfg.measurement.attribution, cfg.decision.a0, cfg.decision.commit_side
         ('per_beam', 'hold_heading', False)
         """
-        paper: dict[str, object] = {
-            "measurement.attribution": "per_beam",
-            "decision.a0": "hold_heading",
-            "decision.commit_side": False,
-            "decision.hold_min_decisions": 0,
-            "decision.release_factor": 1.0,
-            "decision.horizon_min_m": 0.0,
-            "decision.blanking_m": 0.0,
-            "decision.saturation_probability": 1.0,
-            "boat_noise_rejection": False,
-        }
-        paper.update(changes)
+        paper = {**PAPER_METHOD, "decision.blanking_m": 0.0, **changes}
         return cls().replace(**paper)
 
     def replace(self, **changes: object) -> AvoiderConfig:

@@ -244,6 +244,7 @@ def cmd_replay(
     boat_noise_rejection: bool = False,
     adaptive_sensitivity: bool = False,
     planner: bool = False,
+    method: Literal["paper", "toolkit"] = "paper",
 ) -> int:
     """Replay a recorded run (log or bag) through the avoider with other settings."""
     from fewbeam.io._toml import parse_overrides
@@ -261,6 +262,7 @@ def cmd_replay(
         boat_noise_rejection=boat_noise_rejection,
         adaptive_sensitivity=adaptive_sensitivity,
         planner=planner,
+        method=method,
     )
     _print_replay(summary, out_dir)
     return EXIT_OK
@@ -276,7 +278,8 @@ def _print_replay(summary: dict[str, Any], out_dir: Path) -> None:
         ("takeover_fraction", "takeover fraction"),
         ("false_alarm_rate", "false takeover s / min"),
         ("false_alarm_events_per_min", "false alarms / min"),
-        ("command_changes", "command changes"),
+        ("side_switches_before_commit", "side switches"),
+        ("snapshot_beams", "beams at snapshot"),
     )
     table = Table(box=None)
     for _, title in columns:
@@ -285,7 +288,10 @@ def _print_replay(summary: dict[str, Any], out_dir: Path) -> None:
         cells = []
         for key, _ in columns:
             value = entry.get(key)
-            cells.append(f"{value:.3g}" if isinstance(value, float) else str(value))
+            if isinstance(value, list):
+                cells.append(" ".join(value) or "none")
+            else:
+                cells.append(f"{value:.3g}" if isinstance(value, float) else str(value))
         table.add_row(*cells)
     console = _stdout()
     console.print(table)
@@ -503,6 +509,14 @@ def _replay(
             "default: purely reactive.",
         ),
     ] = False,
+    method: Annotated[
+        Literal["paper", "toolkit"],
+        typer.Option(
+            "--method",
+            help="How the sensitivities decide: the paper's method (with one entry of "
+            "fewbeam's default beside it) or the recorded settings (fewbeam's default).",
+        ),
+    ] = "paper",
 ) -> None:
     """Replay a recorded mission through the avoider with other settings."""
     _finish(
@@ -515,6 +529,7 @@ def _replay(
             boat_noise_rejection=boat_noise_rejection,
             adaptive_sensitivity=adaptive_sensitivity,
             planner=planner,
+            method=method,
         ),
     )
 

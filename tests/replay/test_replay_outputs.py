@@ -50,7 +50,10 @@ ENTRY_KEYS = {
     "first_map_detection_range_m",
     "adaptive_sensitivity",
     "boat_noise_rejection",
+    "method",
+    "side_switches_before_commit",
     "snapshot_beams",
+    "snapshot_vertical_beams",
 }
 
 
@@ -93,7 +96,10 @@ def test_replay_writes_the_summary_and_figures(tmp_path: Path) -> None:
     assert summary["n_pings"] == log.n_pings
     entries = summary["entries"]
     assert next(e["label"] for e in entries) == "recorded run"
-    assert [e["sensitivity_db"] for e in entries] == [7.0, 4.0, 10.0]
+    # The paper's method at each sensitivity, then fewbeam's default as recorded (7 dB).
+    assert [e["sensitivity_db"] for e in entries] == [7.0, 4.0, 10.0, 7.0]
+    assert [e["method"] for e in entries] == ["recorded", "paper", "paper", "toolkit"]
+    assert entries[-1]["label"] == "toolkit default, 7 dB"
     for e in entries:
         assert set(e) >= ENTRY_KEYS
     assert entries[1]["settings"] == {"decision.risk_tolerance": 0.2}
@@ -106,6 +112,7 @@ def test_replay_writes_the_summary_and_figures(tmp_path: Path) -> None:
         "replay_maps.png",
         "polar_map_0.png",
         "polar_map_1.png",
+        "polar_map_2.png",
         "replay_detection.png",
     }
     assert set(summary["figures"]) == expected
@@ -142,6 +149,7 @@ def test_replay_command_adds_the_beyond_the_paper_variants(tmp_path: Path) -> No
         "4 dB, boat_noise_rejection=true",
         "7 dB, boat_noise_rejection=true",
         "adaptive",
+        "toolkit default, 7 dB",
     ]
     # The plain settings without rejection, the variants with it, the adaptive one as
     # the recorded (here: default) settings.
@@ -150,9 +158,10 @@ def test_replay_command_adds_the_beyond_the_paper_variants(tmp_path: Path) -> No
         False,
         True,
         True,
+        False,  # the paper's method: no rejection
         AvoiderConfig().boat_noise_rejection,
     ]
-    assert summary["entries"][-1]["adaptive_sensitivity"] is True
+    assert summary["entries"][-2]["adaptive_sensitivity"] is True
 
 
 # ------------------------------------------------------------------------ settings
@@ -250,3 +259,77 @@ def test_the_summary_lists_the_beams_holding_the_target_at_the_snapshot(tmp_path
         assert set(e["snapshot_beams"]) <= names
     # The lower threshold holds the target in at least as many beams.
     assert set(entries[1]["snapshot_beams"]) >= set(entries[2]["snapshot_beams"])
+    # The paper's figure is the horizontal slice: the table keeps its beams, the vertical
+    # slice's are listed beside it.
+    horizontal = {log.geometry.beam_names[b] for b in log.geometry.horizontal_fan_indices}
+    for e in entries[1:]:
+        assert set(e["snapshot_beams"]) <= horizontal
+        assert set(e["snapshot_vertical_beams"]) <= (names - horizontal) | {"C"}
+    table = summary["paper_comparison"]
+    assert list(table["settings"]) == ["4 dB", "10 dB"]
+    for row in table["settings"].values():
+        assert row["snapshot_as_paper"] in (True, False)
+    for key in ("first_detection_strictly_ordered", "false_alarm_strictly_ordered"):
+        assert table[key] in (True, False, None)
+
+
+def test_the_paper_method_keeps_the_sonars_blanking() -> None:
+    """The replay's paper method changes the decision rule, not the sonar's blanking range;
+    ``AvoiderConfig.paper()`` (fewbeam before issue 12) also drops the blanking."""
+    base = AvoiderConfig()
+    cfg = avoider_config(base, ReplaySetting(7.0, method="paper"))
+    assert cfg.measurement.attribution == "per_beam"
+    assert cfg.decision.a0 == "hold_heading"
+    assert cfg.boat_noise_rejection is False
+    assert cfg.decision.blanking_m == base.decision.blanking_m
+    assert AvoiderConfig.paper().decision.blanking_m == 0.0
+    # An override still wins over the method.
+    assert avoider_config(
+        base, ReplaySetting(7.0, {"boat_noise_rejection": True}, method="paper")
+    ).boat_noise_rejection
+
+
+def test_an_unknown_method_is_a_config_error() -> None:
+    with pytest.raises(ConfigError, match="method"):
+        ReplaySetting(7.0, method="bogus")  # type: ignore[arg-type]
+
+
+def test_side_switches_count_reversals_up_to_the_closest_approach() -> None:
+    from fewbeam.replay._metrics import decision_metrics
+
+    acts = ["straight", "right", "straight", "left", "up", "left", "right", "left", "left"]
+    tk = np.array([0, 1, 0, 1, 1, 1, 1, 1, 1], dtype=bool)
+    ahead = np.array([1, 1, 1, 1, 1, 1, 1, 1, 0], dtype=bool)
+    # Closest approach at ping 6: right, left, (up), left, right -> 2 reversals.
+    clearance = np.array([9.0, 8.0, 7.0, 6.0, 5.0, 4.0, 3.0, 3.5, 4.0])
+    m = decision_metrics(
+        np.arange(9) * 0.1, 0.1, acts, tk, action_names=["straight", "left", "right", "up"],
+        any_in_corridor=ahead, clearance_m=clearance,
+    )  # fmt: skip
+    assert m["side_switches_before_commit"] == 2
+    none = decision_metrics(
+        np.arange(9) * 0.1, 0.1, ["straight"] * 9, np.zeros(9, dtype=bool),
+        action_names=["straight"], any_in_corridor=ahead, clearance_m=clearance,
+    )  # fmt: skip
+    assert none["side_switches_before_commit"] is None
+
+
+def test_the_paper_table_checks_the_orderings() -> None:
+    from fewbeam.replay import paper_comparison
+
+    def entry(d: float, t: float, f: float, beams: list[str]) -> dict[str, object]:
+        return {"method": "paper", "settings": {}, "sensitivity_db": d,
+                "first_detection_time_s": t, "false_alarm_rate": f,
+                "side_switches_before_commit": 1, "snapshot_beams": beams}  # fmt: skip
+
+    tie = paper_comparison(
+        [entry(4.0, 1.0, 0.3, ["C", "H+1"]), entry(7.0, 1.0, 0.2, ["C"]), entry(10.0, 2.0, 0.1, [])]
+    )
+    assert tie is not None
+    assert tie["first_detection_strictly_ordered"] is False
+    assert tie["false_alarm_strictly_ordered"] is True
+    assert tie["snapshot_as_paper"] is True
+    both_sides = paper_comparison([entry(4.0, 1.0, 0.3, ["H-1", "C", "H+1"])])
+    assert both_sides is not None
+    assert both_sides["settings"]["4 dB"]["snapshot_as_paper"] is False
+    assert paper_comparison([{"method": "toolkit", "settings": {}, "sensitivity_db": 4.0}]) is None

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -18,6 +19,15 @@ from fewbeam.world import Boat, Seafloor, Sphere, Surface, Water, World, claytor
 GEOMETRY = SonarGeometry.paper_9beam()
 ALTITUDE_M = 17.0
 DEPTH_M = 10.0
+
+
+def _bright_claytor(seed: int, **kw: object) -> World:
+    """The field-trial world with the float at ``TetheredFloat``'s default −27 dB, bright
+    enough to follow in every ping (the re-enactment's calibrated −50 dB is near the
+    background by design, docs/simulator.md)."""
+    world = claytor_world(seed, **kw)  # type: ignore[arg-type]
+    (noodle,) = world.targets
+    return dataclasses.replace(world, targets=(dataclasses.replace(noodle, ts_db=-27.0),))
 
 
 def _sim(world: World, **kw: object) -> PingSimulator:
@@ -74,7 +84,7 @@ def test_target_near_a_beam_edge_leaks_in_through_the_pattern() -> None:
 
 
 def test_straight_approach_draws_a_diagonal_line_in_the_centre_beam() -> None:
-    world = claytor_world(4, n_boats=0)
+    world = _bright_claytor(4, n_boats=0)
     sim = _sim(world)
     rng = np.random.default_rng(9)
     speed, dt = 1.5, 0.1
@@ -233,7 +243,7 @@ def test_steady_target_fluctuates_less_than_rayleigh() -> None:
 
 
 def test_background_is_the_expected_level_without_echoes_and_cache_is_exact() -> None:
-    world = claytor_world(2)
+    world = _bright_claytor(2)
     cached = _sim(world)
     uncached = _sim(world, cache_size=0)
     pose = Pose((-25.0, 3.0, DEPTH_M), roll_rad=0.02, pitch_rad=-0.05, yaw_rad=0.1)

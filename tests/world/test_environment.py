@@ -10,7 +10,9 @@ import pytest
 from fewbeam.acoustics import absorption_francois_garrison1982, sound_speed_medwin1975
 from fewbeam.errors import InputError
 from fewbeam.world import (
+    CLAYTOR_ANCHOR_NE_M,
     CLAYTOR_BOTTOM_DEPTH_M,
+    CLAYTOR_FLOAT_TS_DB,
     Boat,
     Box,
     Cylinder,
@@ -89,7 +91,8 @@ def test_claytor_world_matches_the_field_trial() -> None:
     assert isinstance(noodle, TetheredFloat)
     centre = noodle.centre_at(0.0)
     assert w.seafloor.depth_m - centre[2] == pytest.approx(15.0, abs=0.05)
-    assert -30.0 <= noodle.ts_db <= -25.0
+    assert noodle.ts_db == CLAYTOR_FLOAT_TS_DB
+    np.testing.assert_array_equal(noodle.anchor_ned[:2], CLAYTOR_ANCHOR_NE_M)
     assert 1 <= len(w.boats) <= 2
     for boat in w.boats:
         # Each track passes 20-80 m from the target.

@@ -44,12 +44,36 @@ def centre_beam(geometry: SonarGeometry) -> int:
     return int(np.argmin(off))
 
 
+#: The paper's names of its three sensitivities (Δ in dB).
+PAPER_LEVELS: dict[float, str] = {10.0: "low", 7.0: "medium", 4.0: "high"}
+
+
+def _paper_level(setting: Any) -> str | None:
+    """``"low"`` / ``"medium"`` / ``"high"`` for a plain paper-method setting at 10 / 7 / 4 dB."""
+    if setting.method != "paper" or setting.overrides or setting.sensitivity_db is None:
+        return None
+    return PAPER_LEVELS.get(float(setting.sensitivity_db))
+
+
+def _label(setting: Any) -> str:
+    """A setting's name, with the paper's level for its three plain settings."""
+    level = _paper_level(setting)
+    return setting.name if level is None else f"{level} ({setting.name})"
+
+
 def _rows(result: ReplayResult) -> list[tuple[str, Avoidance]]:
-    """``(label, decisions)`` of the recorded run (first, when there is one) and each setting."""
+    """``(label, decisions)`` of the recorded run (first, when there is one) and each setting.
+
+    As the paper's figure: the recorded run, then its low, medium and high sensitivity
+    (10, 7, 4 dB of the paper's method), then every other setting in the replay's order.
+    """
     rows: list[tuple[str, Avoidance]] = []
     if result.log.avoidance is not None:
         rows.append(("recorded run", result.log.avoidance))
-    rows += [(r.setting.name, r.avoidance) for r in result.results]
+    paper = [r for r in result.results if _paper_level(r.setting) is not None]
+    paper.sort(key=lambda r: -float(r.setting.sensitivity_db or 0.0))
+    rows += [(_label(r.setting), r.avoidance) for r in paper]
+    rows += [(r.setting.name, r.avoidance) for r in result.results if r not in paper]
     return rows
 
 
@@ -229,7 +253,7 @@ def plot_replay_maps(result: ReplayResult, *, vmin: float = 1e-7) -> Figure:
                         np.full(50, rng), color="w", lw=0.6, ls=":")  # fmt: skip
         ax.set_thetamin(math.degrees(grid.azimuth_edges_rad[0]))
         ax.set_thetamax(math.degrees(grid.azimuth_edges_rad[-1]))
-        ax.set_title(r.setting.name, fontsize=10)
+        ax.set_title(_label(r.setting), fontsize=10)
     fig.colorbar(mesh, ax=fig.axes, shrink=0.7, label="P(occupied)")
     t = result.snapshot_time_s
     fig.suptitle(f"horizontal polar map at t = {t:.1f} s" if t is not None else "polar map")

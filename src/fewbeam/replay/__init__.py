@@ -9,7 +9,9 @@ a :class:`fewbeam.io.RunLog`'s pings and navigation once per :class:`ReplaySetti
 
 from fewbeam.replay._command import (
     DEFAULT_SENSITIVITIES_DB,
+    PAPER_SNAPSHOT,
     load_recording,
+    paper_comparison,
     replay,
     replay_command,
     replay_summary,
@@ -25,6 +27,8 @@ from fewbeam.replay._core import (
 )
 from fewbeam.replay._metrics import decision_metrics, in_corridor_ned
 from fewbeam.replay._settings import (
+    METHODS,
+    Method,
     ReplaySetting,
     avoider_config,
     config_from_settings_json,
@@ -34,6 +38,9 @@ from fewbeam.replay._settings import (
 __all__ = [
     "DEFAULT_SENSITIVITIES_DB",
     "DEFAULT_SNAPSHOT_RANGE_M",
+    "METHODS",
+    "PAPER_SNAPSHOT",
+    "Method",
     "ReplayResult",
     "ReplaySetting",
     "SettingResult",
@@ -43,6 +50,7 @@ __all__ = [
     "decision_metrics",
     "in_corridor_ned",
     "load_recording",
+    "paper_comparison",
     "parse_sets",
     "planner_waypoints",
     "replay",

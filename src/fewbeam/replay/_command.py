@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 import os
 from collections.abc import Mapping, Sequence
 from pathlib import Path
@@ -12,11 +13,13 @@ from fewbeam._files import write_json_atomic
 from fewbeam.errors import InputError
 from fewbeam.io import RunLog, import_bag, read_run_log
 from fewbeam.replay._core import Progress, ReplayResult, replay_log
-from fewbeam.replay._settings import ReplaySetting, parse_sets
+from fewbeam.replay._settings import Method, ReplaySetting, config_from_settings_json, parse_sets
 
 __all__ = [
     "DEFAULT_SENSITIVITIES_DB",
+    "PAPER_SNAPSHOT",
     "load_recording",
+    "paper_comparison",
     "replay",
     "replay_command",
     "replay_summary",
@@ -59,10 +62,19 @@ def replay_summary(result: ReplayResult, source: str, planner: bool = False) -> 
     log = result.log
     entries: list[dict[str, Any]] = []
     if result.recorded_metrics is not None:
-        entries.append({**result.recorded_metrics, "snapshot_beams": None})  # no map recorded
+        entries.append(
+            {**result.recorded_metrics, "method": "recorded", "snapshot_beams": None,
+             "snapshot_vertical_beams": None}  # no map recorded
+        )  # fmt: skip
     for r in result.results:
-        beams = result.snapshot_beams(r)
-        entries.append({**r.metrics, "snapshot_beams": beams})
+        entries.append(
+            {
+                **r.metrics,
+                "method": r.setting.method,
+                "snapshot_beams": result.snapshot_beams(r),
+                "snapshot_vertical_beams": result.snapshot_beams(r, "vertical"),
+            }
+        )
     return {
         "source": source,
         "fewbeam_version": __version__,
@@ -78,7 +90,90 @@ def replay_summary(result: ReplayResult, source: str, planner: bool = False) -> 
         "snapshot_target_range_m": None
         if result.snapshot_target_range_m is None
         else round(result.snapshot_target_range_m, 3),
+        "paper_comparison": paper_comparison(entries),
         "entries": entries,
+    }
+
+
+#: What the paper's 21 m map shows per sensitivity (dB): the beams of the horizontal slice
+#: that hold the float ("adjacent" stands for either horizontal neighbour of ``C``).
+PAPER_SNAPSHOT: dict[float, tuple[str, ...]] = {10.0: (), 7.0: ("C",), 4.0: ("C", "adjacent")}
+
+
+def _matches_paper(sens: float, beams: Sequence[str] | None) -> bool | None:
+    want = PAPER_SNAPSHOT.get(sens)
+    if want is None or beams is None:
+        return None
+    got = set(beams)
+    if "adjacent" not in want:
+        return got == set(want)
+    side = got - {"C"}
+    return "C" in got and len(side) == 1 and side <= {"H-1", "H+1"}
+
+
+def _strictly(values: Sequence[float | None], increasing: bool) -> bool | None:
+    if len(values) < 2 or any(v is None for v in values):
+        return None
+    pairs = itertools.pairwise(values)
+    return all((a < b) if increasing else (a > b) for a, b in pairs)  # type: ignore[operator]
+
+
+def paper_comparison(entries: Sequence[Mapping[str, Any]]) -> dict[str, Any] | None:
+    """The paper's post-processing table from the summary's entries, or ``None``.
+
+    The plain entries of the paper's method (no overrides, fixed Δ), by Δ ascending (high
+    to low sensitivity): first detection, false-alarm rate, left↔right switches before the
+    commitment, and the beams of the horizontal slice holding the target at the snapshot,
+    with the paper's checks: first detections strictly later and false alarms strictly
+    rarer as Δ rises, and the snapshot as the paper's (none at 10 dB, ``C`` at 7 dB, ``C``
+    and one adjacent beam at 4 dB; ``None`` for other Δ).
+
+    >>> e = [{"method": "paper", "settings": {}, "sensitivity_db": d, "first_detection_time_s": t,
+    ...       "false_alarm_rate": f, "side_switches_before_commit": 0, "snapshot_beams": b}
+    ...      for d, t, f, b in [(10.0, 3.0, 0.1, []), (4.0, 1.0, 0.5, ["C", "H-1"]),
+    ...                         (7.0, 2.0, 0.2, ["C"])]]
+    >>> c = paper_comparison(e)
+    >>> c["first_detection_strictly_ordered"], c["false_alarm_strictly_ordered"]
+    (True, True)
+    >>> c["snapshot_as_paper"], c["settings"]["4 dB"]["snapshot_beams"]
+    (True, ['C', 'H-1'])
+    """
+    plain = [
+        e
+        for e in entries
+        if e.get("method") == "paper"
+        and not e.get("settings")
+        and e.get("sensitivity_db") is not None
+    ]
+    rows = sorted(plain, key=lambda e: float(e["sensitivity_db"]))
+    if not rows:
+        return None
+    table = {
+        f"{float(e['sensitivity_db']):g} dB": {
+            "sensitivity_db": float(e["sensitivity_db"]),
+            "first_detection_time_s": e.get("first_detection_time_s"),
+            "false_alarm_rate": e.get("false_alarm_rate"),
+            "side_switches_before_commit": e.get("side_switches_before_commit"),
+            "snapshot_beams": e.get("snapshot_beams"),
+            "snapshot_as_paper": _matches_paper(
+                float(e["sensitivity_db"]), e.get("snapshot_beams")
+            ),
+        }
+        for e in rows
+    }
+    snap = [v["snapshot_as_paper"] for v in table.values()]
+    return {
+        "settings": table,
+        "first_detection_strictly_ordered": _strictly(
+            [e.get("first_detection_time_s") for e in rows], increasing=True
+        ),
+        "false_alarm_strictly_ordered": _strictly(
+            [e.get("false_alarm_rate") for e in rows], increasing=False
+        ),
+        "side_switches_fall_with_sensitivity": _strictly(
+            [e.get("side_switches_before_commit") for e in rows], increasing=True
+        ),
+        "snapshot_as_paper": None if any(v is None for v in snap) else all(snap),
     }
 
 
@@ -93,6 +188,8 @@ def replay(
     snapshot_time_s: float | None = None,
     progress: Progress | None = None,
     planner: bool = False,
+    method: Method = "paper",
+    toolkit_entry: bool = True,
 ) -> dict[str, Any]:
     """Replay a run log or bag at each sensitivity; write ``summary.json`` and figures.
 
@@ -114,6 +211,12 @@ def replay(
     snapshot_time_s, progress, planner
         As :func:`replay_log` (``planner``: keep the path planner; default purely
         reactive).
+    method
+        How the sensitivities decide (:class:`ReplaySetting`): ``"paper"`` (default) the
+        paper's method, as its post-processing; ``"toolkit"`` the recorded settings.
+    toolkit_entry
+        With ``method="paper"``, add one entry of fewbeam's default avoider, the recorded
+        settings at the recorded sensitivity (and the overrides), beside the paper's.
 
     Returns
     -------
@@ -128,7 +231,7 @@ def replay(
         A malformed or unknown override.
     """
     overrides = parse_sets(sets) if not isinstance(sets, Mapping) else dict(sets)
-    settings = [ReplaySetting(float(s), overrides) for s in sensitivities]
+    settings = [ReplaySetting(float(s), overrides, method=method) for s in sensitivities]
     if any("boat_noise_rejection" in e.overrides for e in extra_settings) and (
         "boat_noise_rejection" not in overrides
     ):
@@ -136,13 +239,15 @@ def replay(
         # the recorded run used), so that the summary shows what rejection changes.
         settings = [
             ReplaySetting(s.sensitivity_db, {**s.overrides, "boat_noise_rejection": False},
-                          label=s.name)
+                          label=s.name, method=s.method)
             for s in settings
         ]  # fmt: skip
     settings += list(extra_settings)
     if not settings:
         raise InputError("replay: give at least one sensitivity or setting")
     log = load_recording(path)
+    if method == "paper" and toolkit_entry and settings:
+        settings.append(_toolkit_setting(log, overrides))
     result = replay_log(
         log, settings, snapshot_time_s=snapshot_time_s, progress=progress, planner=planner
     )
@@ -159,6 +264,18 @@ def replay(
     return summary
 
 
+def _toolkit_setting(log: RunLog, overrides: Mapping[str, Any]) -> ReplaySetting:
+    """fewbeam's default avoider as recorded (the log's settings and sensitivity)."""
+    sens = None
+    if log.avoidance is not None:
+        try:
+            sens = config_from_settings_json(log.avoidance.settings_json).measurement.sensitivity_db
+        except Exception:  # a foreign producer's settings: the defaults apply
+            sens = None
+    label = "toolkit default" + ("" if sens is None else f", {sens:g} dB")
+    return ReplaySetting(None, overrides, label=label, method="toolkit")
+
+
 def replay_command(
     path: str | os.PathLike[str],
     sensitivities: Sequence[float] | None,
@@ -170,6 +287,7 @@ def replay_command(
     figures: bool = True,
     progress: Progress | None = None,
     planner: bool = False,
+    method: Method = "paper",
 ) -> dict[str, Any]:
     """What ``fewbeam replay`` runs: the sensitivities, and the "beyond the paper" variants.
 
@@ -197,6 +315,9 @@ def replay_command(
     progress, planner
         As :func:`replay_log` (``planner``: keep the path planner; the default is purely
         reactive, as the paper's post-processing).
+    method
+        As :func:`replay` (default the paper's method, with one entry of fewbeam's
+        default avoider beside it).
 
     Returns
     -------
@@ -207,7 +328,10 @@ def replay_command(
     overrides = parse_sets(sets)
     extra: list[ReplaySetting] = []
     if boat_noise_rejection and "boat_noise_rejection" not in overrides:
-        extra += [ReplaySetting(s, {**overrides, "boat_noise_rejection": True}) for s in sens]
+        extra += [
+            ReplaySetting(s, {**overrides, "boat_noise_rejection": True}, method=method)
+            for s in sens
+        ]
     if adaptive_sensitivity and "adaptive_sensitivity" not in overrides:
         extra.append(
             ReplaySetting(
@@ -215,6 +339,7 @@ def replay_command(
                 {**overrides, "adaptive_sensitivity": True},
                 label="adaptive"
                 + (", " + ", ".join(f"{k}={v}" for k, v in overrides.items()) if overrides else ""),
+                method=method,
             )
         )
     return replay(
@@ -226,4 +351,5 @@ def replay_command(
         figures=figures,
         progress=progress,
         planner=planner,
+        method=method,
     )

@@ -18,7 +18,7 @@ import dataclasses
 import json
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 import numpy.typing as npt
@@ -53,6 +53,8 @@ Progress = Callable[[int, int], None]
 #: Range to the target of the default map snapshot (m): the paper's figure of the map
 #: "21 meters away" from the target.
 DEFAULT_SNAPSHOT_RANGE_M = 21.0
+#: A slice of the polar map: the horizontal fan's sectors or the vertical fan's.
+Plane = Literal["horizontal", "vertical"]
 #: Occupancy above which a beam's cell at the target's range counts as a detection.
 DETECTION_PROBABILITY = 0.5
 #: Half-width of the range window around the target in which a beam's cells are read (m).
@@ -203,19 +205,27 @@ class ReplayResult:
         r = float(self.truth.target_range_m[self.snapshot_index])
         return r if np.isfinite(r) else None
 
-    def snapshot_beams(self, result: SettingResult) -> list[str] | None:
+    def snapshot_beams(
+        self, result: SettingResult, plane: Plane | None = "horizontal"
+    ) -> list[str] | None:
         """The beams whose map cells hold the target at the snapshot (the paper's 21 m table).
 
         A beam holds it when one of its sectors' cells within ``DETECTION_WINDOW_M`` of the
         target's range at the snapshot is above ``DETECTION_PROBABILITY`` (the detection rule
-        of the per-beam ``detection`` table). ``None`` without a snapshot or truth.
+        of the per-beam ``detection`` table). ``plane`` keeps one slice of the map, as the
+        paper's figure shows the horizontal one: ``"horizontal"`` (default) the horizontal
+        map's sectors (the beams of the horizontal fan, ``C`` and ``H±k``), ``"vertical"``
+        the vertical one's, ``None`` every sector. ``None`` without a snapshot or truth.
         """
         r = self.snapshot_target_range_m
         if r is None or result.snapshot is None:
             return None
         polar_map = PolarMap(self.log.geometry, result.config.representation)
         probs = [result.snapshot[g.grid.kind] for g in polar_map.grids]
-        held = _beams_holding(polar_map, probs, _beam_cells(polar_map), r)
+        cells = _beam_cells(polar_map)
+        if plane is not None:
+            cells = [c for c in cells if _in_plane(polar_map, c, plane)]
+        held = _beams_holding(polar_map, probs, cells, r)
         names = self.log.geometry.beam_names
         return [names[b] for b in sorted(held)]
 
@@ -319,6 +329,19 @@ def _beam_cells(polar_map: PolarMap) -> list[tuple[int, int, int, int]]:
                 if sb[j, k] >= 0:
                     out.append((gi, j, k, int(sb[j, k])))
     return out
+
+
+def _in_plane(polar_map: PolarMap, cell: tuple[int, int, int, int], plane: Plane) -> bool:
+    """Whether a ``(grid, j, k, beam)`` cell is in the map's horizontal or vertical slice:
+    the grid of that kind (2 x 2-D), or the beams of that fan (3-D: zero elevation for the
+    horizontal slice, zero azimuth for the vertical one)."""
+    gi, _, _, b = cell
+    kind = polar_map.grids[gi].grid.kind
+    if kind in ("horizontal", "vertical"):
+        return bool(kind == plane)
+    beam = polar_map.geometry.beams[b]
+    off = beam.elevation_rad if plane == "horizontal" else beam.azimuth_rad
+    return abs(off) < 1e-9
 
 
 def _snapshot_index(

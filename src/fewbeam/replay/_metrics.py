@@ -24,6 +24,11 @@ own settings scores like the run:
   sensitivity, as a more sensitive setting holds control longer and merges several alarms
   into one event, while the time under a false takeover grows with the evidence read as
   obstacles.
+- **side_switches_before_commit**: in the encounter of the first detection, from that ping
+  to the closest approach (least clearance while the target is in the corridor), how many
+  times the lateral command turns round (``left`` to ``right`` or back, pings under the
+  helm and vertical commands between them ignored): the paper's switching between port
+  and starboard before the avoidance holds one side. ``None`` without a detection.
 - **command_changes**: pings whose command differs from the previous ping's (the paper's
   port/starboard switching; ``straight`` when the helm has control).
 - **detection per beam**: the first ping, while a target is in the corridor, at which
@@ -136,6 +141,26 @@ def _first_encounter_takeover(takeover: BoolArray, ahead: BoolArray) -> int | No
     return int(hit[0]) if hit.size else None
 
 
+def _side_switches(
+    actions: Sequence[str], takeover: BoolArray, ahead: BoolArray, clearance_m: FloatArray, det: int
+) -> int:
+    """Left↔right reversals from ``det`` to the closest approach of its encounter.
+
+    >>> acts = ["straight", "left", "right", "right", "left", "left", "right"]
+    >>> tk = np.array([0, 1, 1, 1, 1, 1, 1], bool)
+    >>> _side_switches(acts, tk, np.ones(7, bool), np.array([9, 8, 7, 6, 5, 4, 5.0]), 1)
+    2
+    """
+    end = det
+    while end + 1 < len(ahead) and ahead[end + 1]:
+        end += 1
+    window = np.asarray(clearance_m[det : end + 1], dtype=np.float64)
+    stop = det + int(np.argmin(np.where(np.isfinite(window), window, np.inf)))
+    sides = [a for a, t in zip(actions[det : stop + 1], takeover[det : stop + 1], strict=True)
+             if t and a in ("left", "right")]  # fmt: skip
+    return sum(a != b for a, b in itertools.pairwise(sides))
+
+
 def _false_takeover_pings(takeover: BoolArray, ahead: BoolArray) -> int:
     """Pings under a false alarm: in a takeover event that began with no target in the
     corridor, and with none in it at that ping (the tail of a genuine avoidance, after
@@ -205,6 +230,7 @@ def decision_metrics(
         "false_takeover_s_per_min": None,
         "false_alarm_rate": None,
         "false_alarm_times_s": None,
+        "side_switches_before_commit": None,
         "command_changes": int(sum(a != b for a, b in itertools.pairwise(actions))),
         "action_counts": {a: int(sum(x == a for x in actions)) for a in action_names},
     }
@@ -217,6 +243,10 @@ def decision_metrics(
         det = _first_encounter_takeover(tk, ahead)
         out["first_detection_time_s"] = None if det is None else _num(ping_time_s[det])
         out["first_detection_range_m"] = None if det is None else _num(clearance_m[det])
+        if det is not None:
+            out["side_switches_before_commit"] = _side_switches(
+                list(actions), tk, ahead, np.asarray(clearance_m, dtype=np.float64), det
+            )
         false_s_per_min = _false_takeover_pings(tk, ahead) * ping_interval_s / minutes
         out["false_alarm_count"] = len(false_events)
         out["false_alarm_events_per_min"] = _num(len(false_events) / minutes)

@@ -15,12 +15,25 @@ import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from types import MappingProxyType
-from typing import Any
+from typing import Any, Literal
 
-from fewbeam.avoider import AvoiderConfig
+from fewbeam.avoider import PAPER_METHOD, AvoiderConfig
 from fewbeam.errors import ConfigError, FewbeamError
 
-__all__ = ["ReplaySetting", "avoider_config", "config_from_settings_json", "parse_sets"]
+__all__ = [
+    "METHODS",
+    "Method",
+    "ReplaySetting",
+    "avoider_config",
+    "config_from_settings_json",
+    "parse_sets",
+]
+
+#: How a setting decides: ``"paper"`` applies :data:`fewbeam.avoider.PAPER_METHOD` (the
+#: paper's per-beam evidence and memoryless choice) to the recorded settings before the
+#: overrides; ``"toolkit"`` keeps the recorded settings (fewbeam's default avoider).
+Method = Literal["paper", "toolkit"]
+METHODS: tuple[str, ...] = ("paper", "toolkit")
 
 
 def _frozen_mapping(value: Mapping[str, Any]) -> Mapping[str, Any]:
@@ -40,11 +53,15 @@ class ReplaySetting:
         TOML gives them.
     label
         Name in figures and the summary; default from Δ and the overrides.
+    method
+        ``"toolkit"`` (default): the recorded settings; ``"paper"``: the paper's method
+        over them (:data:`METHODS`). The overrides apply last in both.
 
     Raises
     ------
     ConfigError
-        ``sensitivity_db`` negative or not finite, or an override key that is not a string.
+        ``sensitivity_db`` negative or not finite, an override key that is not a string,
+        or an unknown method.
 
     Examples
     --------
@@ -57,8 +74,13 @@ class ReplaySetting:
     sensitivity_db: float | None = None
     overrides: Mapping[str, Any] = field(default_factory=dict)
     label: str | None = None
+    method: Method = "toolkit"
 
     def __post_init__(self) -> None:
+        if self.method not in METHODS:
+            raise ConfigError(
+                f"must be one of {', '.join(METHODS)}, got {self.method!r}", key="method"
+            )
         s = self.sensitivity_db
         if s is not None:
             ok = isinstance(s, int | float) and not isinstance(s, bool) and math.isfinite(s)
@@ -185,11 +207,14 @@ def config_from_settings_json(text: str) -> AvoiderConfig:
 
 
 def avoider_config(base: AvoiderConfig, setting: ReplaySetting) -> AvoiderConfig:
-    """``base`` with the setting's overrides applied, then its sensitivity.
+    """``base`` (with the paper's method for ``method="paper"``) with the setting's overrides
+    applied, then its sensitivity.
 
     >>> cfg = avoider_config(AvoiderConfig(), ReplaySetting(4.0, {"boat_noise_rejection": True}))
     >>> cfg.measurement.sensitivity_db, cfg.boat_noise_rejection
     (4.0, True)
+    >>> avoider_config(AvoiderConfig(), ReplaySetting(7.0, method="paper")).measurement.attribution
+    'per_beam'
 
     Raises
     ------
@@ -197,7 +222,10 @@ def avoider_config(base: AvoiderConfig, setting: ReplaySetting) -> AvoiderConfig
         An unknown key (the error's ``key`` names it, with the settings there are) or an
         invalid value.
     """
-    nested = _nest(setting.overrides)
+    overrides = dict(setting.overrides)
+    if setting.method == "paper":
+        overrides = {**PAPER_METHOD, **overrides}
+    nested = _nest(overrides)
     if setting.sensitivity_db is not None:
         nested.setdefault("measurement", {})
         if not isinstance(nested["measurement"], dict):

@@ -7,8 +7,10 @@ check collisions against.
 
 from fewbeam.world._boats import Boat
 from fewbeam.world._claytor import (
+    CLAYTOR_ANCHOR_NE_M,
     CLAYTOR_BOTTOM_DEPTH_M,
     CLAYTOR_FLOAT_DEPTH_M,
+    CLAYTOR_FLOAT_TS_DB,
     CLAYTOR_TEMPERATURE_PROFILE,
     claytor_world,
 )
@@ -19,8 +21,10 @@ from fewbeam.world._water import Surface, Water
 from fewbeam.world._world import World
 
 __all__ = [
+    "CLAYTOR_ANCHOR_NE_M",
     "CLAYTOR_BOTTOM_DEPTH_M",
     "CLAYTOR_FLOAT_DEPTH_M",
+    "CLAYTOR_FLOAT_TS_DB",
     "CLAYTOR_TEMPERATURE_PROFILE",
     "Boat",
     "Box",

@@ -14,8 +14,10 @@ from fewbeam.world._water import Surface, Water
 from fewbeam.world._world import World
 
 __all__ = [
+    "CLAYTOR_ANCHOR_NE_M",
     "CLAYTOR_BOTTOM_DEPTH_M",
     "CLAYTOR_FLOAT_DEPTH_M",
+    "CLAYTOR_FLOAT_TS_DB",
     "CLAYTOR_TEMPERATURE_PROFILE",
     "claytor_world",
 ]
@@ -25,6 +27,14 @@ CLAYTOR_BOTTOM_DEPTH_M = 27.0
 
 #: Nominal depth of the float's centre (m), 2 m below the vehicle's 10 m track.
 CLAYTOR_FLOAT_DEPTH_M = 12.0
+
+#: Where the float is anchored (m, north and east of the centre of the lawnmower area): 1.5 m
+#: east, to port of the vehicle flying the middle leg south (the trial's float lay to port).
+CLAYTOR_ANCHOR_NE_M: tuple[float, float] = (0.0, 1.5)
+
+#: Target strength of the pool noodle in the re-enactment (dB re 1 m²): calibrated to the
+#: paper's 21 m map, 7 dB below the weakest value derived for it (docs/simulator.md).
+CLAYTOR_FLOAT_TS_DB = -50.0
 
 #: A plausible summer profile of a stratified Appalachian reservoir: ((depth_m, °C), ...).
 CLAYTOR_TEMPERATURE_PROFILE: tuple[tuple[float, float], ...] = (
@@ -51,11 +61,13 @@ def claytor_world(
     - Bottom: flat at 27 m (silt and mud, Lambert μ = −27 dB), so that the vehicle at 10 m
       depth has 17 m altitude and the float is 15 m above the bed.
     - Surface: a light summer breeze of 3 m/s.
-    - Target: a 1.5 m × 0.07 m foam pool noodle (−27 dB re 1 m²) on a 15 m buoyant rope from
-      an anchor at the origin (the centre of the lawnmower area), its centre at 12 m depth,
+    - Target: a 1.5 m × 0.07 m foam pool noodle (:data:`CLAYTOR_FLOAT_TS_DB`, −50 dB re 1 m²,
+      calibrated to the paper's 21 m map) on a 15 m buoyant rope from
+      an anchor :data:`CLAYTOR_ANCHOR_NE_M` (1.5 m east of the centre of the lawnmower
+      area, the origin), its centre at 12 m depth,
       drifting by up to 0.4 m with periods of 20-120 s.
     - Boats: one or two (``n_boats``, drawn if ``None``) small outboard boats crossing the
-      area on straight 600 m tracks passing 20-80 m from the target, at 6-10 m/s, starting
+      area on straight 600 m tracks passing 20-80 m from its centre, at 6-10 m/s, starting
       at a random time within ``duration_s``, with source levels of 135-150 dB re 1 µPa²/Hz at
       1 m at 1 kHz falling 20 dB per decade.
 
@@ -108,7 +120,9 @@ def claytor_world(
         volume_scattering_db=-70.0,
     )
     tether = CLAYTOR_BOTTOM_DEPTH_M - CLAYTOR_FLOAT_DEPTH_M
-    noodle = TetheredFloat.drifting((0.0, 0.0, CLAYTOR_BOTTOM_DEPTH_M), tether, rng)
+    noodle = TetheredFloat.drifting(
+        (*CLAYTOR_ANCHOR_NE_M, CLAYTOR_BOTTOM_DEPTH_M), tether, rng, ts_db=CLAYTOR_FLOAT_TS_DB
+    )
     boats = []
     for _ in range(n_boats):
         heading = rng.uniform(0.0, 2.0 * math.pi)

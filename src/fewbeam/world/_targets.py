@@ -499,13 +499,18 @@ class TetheredFloat:
 
     Notes
     -----
-    A pool noodle is closed-cell polyethylene foam, bent and never straight on a rope, so at
-    200 kHz (λ ≈ 7 mm, far below its length) there is no coherent broadside flash: its echo
-    is the incoherent sum of many small facets of a weak foam-water contrast. fewbeam models
-    it as an aspect-independent −27 dB re 1 m² (inside −25 to −30 dB, the range of small foam
-    floats and fishing buoys at high frequency; a 5 cm rigid sphere, by comparison, is −32
-    dB). The rope and the surface buoy are not modelled as targets (a 1 cm rope is some 15
-    dB weaker; the buoy is at the surface, far above a vehicle at 10 m).
+    A pool noodle is closed-cell polyethylene foam: gas cells in a thin polymer, some
+    10⁴ Rayl against water's 1.5·10⁶, so its surface is acoustically soft (reflection
+    coefficient about −0.99), and at 200 kHz (λ ≈ 7 mm, ka ≈ 28) a 1.5 m noodle is a long,
+    bright cylinder when seen at its specular point. On a taut rope it stands nearly
+    upright, and a vehicle passing above its top end sees no specular point: it hears the
+    end's Fresnel edge and the diffuse return of the foam skin. The target strength this
+    gives, from −43 to −5 dB re 1 m² by shape, tilt and skin, is derived in
+    ``docs/simulator.md`` ("The Claytor float"). The default −27 dB lies inside that range;
+    the Claytor re-enactment uses a calibrated −50 dB (the same section says why). The
+    model is aspect-independent and the echo a point at the float's centre. The rope and
+    the surface buoy are not modelled as targets (a 1 cm rope is some 15 dB weaker; the
+    buoy is at the surface, far above a vehicle at 10 m).
 
     Raises
     ------
