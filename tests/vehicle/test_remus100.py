@@ -129,8 +129,8 @@ def test_controls_saturate_at_published_limits() -> None:
     _run(auv, s0, Remus100Controls(1.0, -1.0, 5000.0), 10.0)
     act = auv.actuators
     assert act is not None
-    assert act.rudder_rad <= math.radians(30.0) + 1e-12
-    assert act.stern_plane_rad >= -math.radians(30.0) - 1e-12
+    assert act.rudder_rad == pytest.approx(math.radians(15.0), abs=1e-9)
+    assert act.stern_plane_rad == pytest.approx(-math.radians(15.0), abs=1e-9)
     assert act.propeller_rpm <= 1525.0 + 1e-9
     assert act.propeller_rpm > 1500.0
 
@@ -157,6 +157,23 @@ def test_crossflow_integrals_match_quadrature(v: float, r: float) -> None:
     assert i1 == pytest.approx(float(np.sum(x * f * np.abs(f)) * dx), rel=1e-6, abs=1e-12)
 
 
+@pytest.mark.parametrize(
+    ("v", "r"), [(0.3, 0.0), (0.3, 0.1), (0.05, 0.4), (-0.2, 0.3), (0.0, -0.5)]
+)
+def test_crossflow_over_the_release_span_matches_its_21_strips(v: float, r: float) -> None:
+    # The release sums 21 stations, x = -L/2 ... L/2 in steps of L/20, each a strip L/20
+    # wide: the midpoint rule over 1.05 L. Our closed form over that span agrees within
+    # 0.1 % (force) and 0.5 % (moment); over the hull length alone it is 5-17 % weaker.
+    a = 0.8
+    x = np.linspace(-a, a, 21)
+    f = v + r * x
+    dx = 2 * a / 20
+    strips = (float(np.sum(f * np.abs(f)) * dx), float(np.sum(x * f * np.abs(f)) * dx))
+    p = Remus100Params()
+    got = _crossflow_integrals(v, r, 0.5 * p.crossflow_span_factor * p.length_m)
+    assert got == pytest.approx(strips, rel=5e-3, abs=1e-12)
+
+
 # -- a slow, matrix-form oracle of the equations of motion ---------------------------------
 
 
@@ -180,7 +197,7 @@ def _oracle_rhs(auv: Remus100, y: np.ndarray, cmd: np.ndarray) -> np.ndarray:
     rho = p.rho_kgpm3
     phi, theta, psi = y[3:6]
     nu = y[6:12]
-    u, v, w, _, qr, rr = nu
+    u, v, w, _, _, rr = nu
     d_r, d_s, n_rpm = y[12:15]
     a = p.length_m / 2
     rot = np.array(
@@ -207,7 +224,10 @@ def _oracle_rhs(auv: Remus100, y: np.ndarray, cmd: np.ndarray) -> np.ndarray:
     )
     ma = np.diag(auv.added_mass_diag)
     c_a = _coriolis(ma, nu)
-    c_a[3:, :3] = 0.0  # no Munk moments
+    # as in the release: no added-mass surge force, no u r / u q added-mass sway and heave
+    # forces, no Munk moments in pitch and yaw
+    for i, j in ((4, 0), (0, 4), (4, 2), (2, 4), (5, 0), (0, 5), (5, 1), (1, 5)):
+        c_a[i, j] = 0.0
     c = _coriolis(auv.rigid_body_mass, nu) + c_a
     m = auv.mass_matrix
     speed = float(np.linalg.norm(nu[:3]))
@@ -222,7 +242,7 @@ def _oracle_rhs(auv: Remus100, y: np.ndarray, cmd: np.ndarray) -> np.ndarray:
             m[2, 2] / 20,
             m[3, 3] * 2 * 0.3 * w_roll,
             m[4, 4] * 2 * 0.8 * w_pitch,
-            m[5, 5] / 5 * fade,
+            m[5, 5] / 1,
         ]
     )
     s_area = 0.7 * p.length_m * p.diameter_m
@@ -243,18 +263,18 @@ def _oracle_rhs(auv: Remus100, y: np.ndarray, cmd: np.ndarray) -> np.ndarray:
             0,
         ]
     )
-    xs = (np.arange(4000) + 0.5) / 4000 * 2 * a - a
-    dx = 2 * a / xs.size
-    k = 0.5 * rho * p.diameter_m * 1.2
+    a_cf = 1.05 * a  # the release's strips reach half a strip past each end
+    xs = (np.arange(4000) + 0.5) / 4000 * 2 * a_cf - a_cf
+    dx = 2 * a_cf / xs.size
+    k = 0.5 * rho * p.diameter_m * 1.1977
     fy = v + rr * xs
-    fz = w - qr * xs
     tau_cf = np.array(
         [
             0.0,
             -k * np.sum(fy * np.abs(fy)) * dx,
-            -k * np.sum(fz * np.abs(fz)) * dx,
             0.0,
-            k * np.sum(xs * fz * np.abs(fz)) * dx,
+            0.0,
+            0.0,
             -k * np.sum(xs * fy * np.abs(fy)) * dx,
         ]
     )
@@ -263,14 +283,16 @@ def _oracle_rhs(auv: Remus100, y: np.ndarray, cmd: np.ndarray) -> np.ndarray:
     g = np.array(
         [0, 0, 0, zg * wt * math.cos(theta) * math.sin(phi), zg * wt * math.sin(theta), 0.0]
     )
-    lr = 0.5 * rho * (u * u + v * v) * p.rudder_area_m2 * p.rudder_cl
-    ls = 0.5 * rho * (u * u + w * w) * p.stern_area_m2 * p.stern_cl
+    fin_area = 2 * 0.00665
+    lr = 0.5 * rho * (u * u + v * v) * fin_area * 0.5
+    ls = 0.5 * rho * (u * u + w * w) * fin_area * 0.7
     n = n_rpm / 60
     dp = p.prop_diameter_m
     va = 0.944 * speed
     thrust = rho * dp**4 * (0.4566 * n * n + (0.1798 - 0.4566) / 0.6632 * va / dp * n)
     torque = rho * dp**5 * (0.0700 * n * n + (0.0312 - 0.0700) / 0.6632 * va / dp * n)
-    force = np.array([-lr * d_r * d_r - ls * d_s * d_s, -lr * d_r, ls * d_s])
+    d_s_release = -d_s  # the release's positive stern plane pitches nose down
+    force = np.array([-lr * d_r * d_r - ls * d_s * d_s, -lr * d_r, -ls * d_s_release])
     r_fin = np.array([-a, 0.0, 0.0])
     tau_fin = np.concatenate([force, np.cross(r_fin, force)])
     tau_prop = np.array([0.9 * thrust, 0, 0, 0.1 * torque, 0, 0])
@@ -279,7 +301,7 @@ def _oracle_rhs(auv: Remus100, y: np.ndarray, cmd: np.ndarray) -> np.ndarray:
     out[:3] = rot @ nu[:3]
     out[3:6] = tmat @ nu[3:]
     out[6:12] = np.linalg.solve(m, tau)
-    out[12:14] = (cmd[:2] - y[12:14]) / 1.0
+    out[12:14] = (cmd[:2] - y[12:14]) / 0.1
     out[14] = (cmd[2] - n_rpm) / 1.0
     return out
 

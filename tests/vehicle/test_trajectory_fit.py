@@ -38,7 +38,7 @@ HORIZON_S = 12.0
 #: model against the vehicle over the 12 s horizon, per vehicle model. The kinematic
 #: model has the derived model's own form, so only the helm's 0.1 s update shows; the
 #: REMUS-100's responses are of higher order (fin servos, sideslip, autopilot
-#: integrators), measured at 0.38 m (turn) / 0.22 m (climb), 1.2 deg course and 3.9 deg
+#: integrators), measured at 0.23 m (turn) / 0.13 m (climb), 0.65 deg course and 3.6 deg
 #: flight path (its climb starts with a delay a first-order lag cannot have).
 TOLERANCE = {
     "kinematic": {"position_m": 0.05, "course_deg": 0.3, "flight_path_deg": 0.3},
@@ -89,15 +89,16 @@ def test_derived_model_flies_like_the_vehicle(name: str, speed_mps: float, actio
 
 
 def test_remus100_at_2_mps_turns_at_what_it_flies_not_at_10_deg_s() -> None:
-    # Measured with this code (docs/vehicle.md): 6.61 deg/s at 2 m/s, 5.18 at 1.5 m/s,
-    # 3.66 at 1.0 m/s. The issue expected 3-5 deg/s near 1.5-2 m/s; the model flies that
-    # below 1.5 m/s, and at 2 m/s it turns at 6.6 deg/s (a 17 m radius: the REMUS-100's
-    # turning radius is nearly independent of speed, so its rate grows with it).
+    # Measured with this code (docs/vehicle.md): 5.87 deg/s at 2 m/s, 4.12 at 1.5 m/s,
+    # 2.47 at 1.0 m/s. The issue expected 3-5 deg/s near 1.5-2 m/s; the model flies that
+    # at 1.5 m/s, and at 2 m/s it turns at 5.9 deg/s (a 19.5 m radius; the radius shrinks
+    # with speed, from 23 m at 1 m/s, so the rate grows faster than the speed).
     model = trajectory_model_from_vehicle(Remus100Vehicle(), 2.0)
-    assert math.degrees(model.turn_rate_rps) == pytest.approx(6.61, abs=0.1)
-    assert 1.4 < model.yaw_tau_s < 2.1
+    assert math.degrees(model.turn_rate_rps) == pytest.approx(5.87, abs=0.1)
+    assert 0.6 < model.yaw_tau_s < 1.1
     # An independent check: with the helm's 30 deg heading offset the heading PID reaches
-    # full rudder, so the derived rate is the open-loop rate at full rudder and trim rpm.
+    # full rudder (15 deg), so the derived rate is the open-loop rate at full rudder and
+    # trim rpm (measured 1.6 % above it: the fit over 12 s sees the start of the turn).
     auv = Remus100()
     state = VehicleState.initial([0.0, 0.0, 50.0], 0.0, 2.0)
     full = Remus100Controls(auv.params.max_fin_rad, 0.0, auv.trim_rpm(2.0))
@@ -185,9 +186,22 @@ def test_process_noise_gives_seeded_spreads() -> None:
 
 
 def test_speed_perturbation_sets_the_remus_turn_spread() -> None:
-    # The REMUS-100 turns at a nearly fixed radius: a 5 % speed spread is a 5 % rate spread.
+    # The REMUS-100's full-rudder turning radius shrinks with speed (the rudder moment grows
+    # as U², the linear yaw damping M66/T_yaw does not), so a 5 % speed spread is a larger
+    # rate spread: the open-loop rate's elasticity is 1.28 at 1.5 m/s, the derived model's
+    # spread 1.47 x 5 % (its rates at 1.5 +- 5 % also differ in the fitted lag).
     model = trajectory_model_from_vehicle(Remus100Vehicle(), 1.5)
-    assert model.turn_rate_std_rps == pytest.approx(0.05 * model.turn_rate_rps, rel=0.2)
+
+    def full_rudder_rate(speed_mps: float) -> float:
+        auv = Remus100()
+        s = VehicleState.initial([0.0, 0.0, 50.0], 0.0, speed_mps)
+        cmd = Remus100Controls(auv.params.max_fin_rad, 0.0, auv.trim_rpm(speed_mps))
+        return auv.step(s, cmd, 30.0).yaw_rate_rps
+
+    elasticity = (full_rudder_rate(1.575) - full_rudder_rate(1.425)) / (0.1 * full_rudder_rate(1.5))
+    assert elasticity > 1.1
+    ratio = model.turn_rate_std_rps / (0.05 * model.turn_rate_rps)
+    assert ratio == pytest.approx(elasticity, rel=0.25)
     none = trajectory_model_from_vehicle(Remus100Vehicle(), 1.5, speed_rel_std=0.0)
     assert none.turn_rate_std_rps == 0.0
     assert none.speed_rel_std == 0.0
@@ -381,7 +395,7 @@ def test_remus100_scenario_and_campaign_get_the_derived_model() -> None:
         Remus100Vehicle(), 1.5, rng=np.random.default_rng(0), dynamics_step_s=0.02
     )
     assert model == expected
-    assert math.degrees(model.turn_rate_rps) == pytest.approx(5.18, abs=0.1)
+    assert math.degrees(model.turn_rate_rps) == pytest.approx(4.12, abs=0.1)
     campaign = load_campaign("beams", overrides={"base.vehicle": "remus100"})
     setup = build_setup(campaign, run_spec(campaign, 0))
     assert isinstance(setup.vehicle, Remus100Vehicle)

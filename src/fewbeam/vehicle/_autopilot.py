@@ -23,7 +23,10 @@ __all__ = ["Remus100Autopilot", "Remus100AutopilotGains", "Remus100Vehicle"]
 
 @dataclass(frozen=True)
 class Remus100AutopilotGains:
-    """Gains of :class:`Remus100Autopilot` (tuned on the default :class:`Remus100Params`).
+    """Gains of :class:`Remus100Autopilot` for the default :class:`Remus100Params`.
+
+    Tuned on the model's parameters before issue 13 and kept for the release's: they meet
+    the same heading and depth step-response targets (``docs/vehicle.md``).
 
     Parameters
     ----------

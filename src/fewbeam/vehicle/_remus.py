@@ -80,7 +80,8 @@ class Remus100:
     """Six-degree-of-freedom REMUS 100-class AUV: ``M ν̇ + C(ν)ν + D(ν)ν + g(η) = τ``.
 
     Model (Fossen 2021; the vehicle equations of Sec. 8.4.2 with the REMUS 100 numbers of
-    Fossen's companion model, :class:`Remus100Params`):
+    one release of Fossen's companion model, PythonVehicleSimulator commit c717e07,
+    :class:`Remus100Params`):
 
     - Kinematics ``ṗ = R(Θ) v``, ``Θ̇ = T(Θ) ω`` with zyx Euler angles (Ch. 2).
     - Rigid-body inertia of a spheroid of mass m, ``Ix = 2/5 m b²``,
@@ -90,24 +91,27 @@ class Remus100:
       (:func:`lamb_k_factors`).
     - Coriolis–centripetal forces from the inertia matrices,
       ``C(ν)ν = [ν2 × a1; ν1 × a1 + ν2 × a2]`` with ``a1 = M11 ν1 + M12 ν2``,
-      ``a2 = M21 ν1 + M22 ν2`` (Ch. 3, Thm. 3.2; Ch. 6 for C_A). As in Fossen's
-      REMUS model, the destabilising Munk moments (the ``ν1 × a1`` part of C_A) are left
-      out, because the fin model has no lift from the fins' own incidence to balance them.
+      ``a2 = M21 ν1 + M22 ν2`` (Ch. 3, Thm. 3.2; Ch. 6 for C_A). As in the release, C_A
+      keeps only its roll-rate forces (``Y = M_A33 w p``, ``Z = −M_A22 v p``) and its
+      ``ν2 × a2`` moments: the added-mass surge force, the ``u r`` and ``u q`` sway and
+      heave forces and the destabilising Munk moments (the ``ν1 × a1`` moments) are left
+      out, because the model has no quadratic rotational damping to balance them.
     - Linear damping ``diag(M11/T_u, M22/T_v, M33/T_w, 2ζ_p ω_p M44, 2ζ_q ω_q M55,
-      M66/T_r)``, with the surge, sway and yaw terms faded by ``exp(−3 U_r)`` so that the
+      M66/T_r)``, with the surge and sway terms faded by ``exp(−3 U_r)`` so that the
       quadratic terms dominate at speed; ``ω_p, ω_q = sqrt(W (z_g − z_b)/M44, /M55)``.
     - Quadratic damping: hull lift and drag of a "wing" of span D and area 0.7 L D in the
       vertical plane (``C_L = C_Lα α``, ``C_Lα = π A/(1 + sqrt(1 + (A/2)²))``,
       ``C_D = C_D0 + C_L²/(π e_O A)``, Beard & McLain 2012, as used in Fossen 2021
-      Sec. 8.4.2), and cross-flow drag by strip theory in sway/yaw and heave/pitch
+      Sec. 8.4.2), and cross-flow drag by strip theory in sway and yaw
       (``Y = −½ρ D C_d ∫ |v + x r|(v + x r) dx`` and its moment, Ch. 6), integrated in
-      closed form over the hull.
+      closed form over ``crossflow_span_factor`` · L (the span of the release's strips).
     - Restoring forces of a submerged body, ``g(η)`` (Ch. 4), with W = m g and
       B = buoyancy_ratio · W.
     - Control forces: rudder ``Y_r = −½ρ U_h² A_r C_Lr δ_r`` at ``x_r = −L/2`` (moment
       ``N = x_r Y_r``, positive δ_r → starboard turn); stern planes
       ``Z_s = ½ρ U_v² A_s C_Ls δ_s`` at ``x_s = −L/2`` (moment ``M = −x_s Z_s``, positive
-      δ_s → nose up); fin drag ``−½ρU²A C_L δ²``; propeller thrust
+      δ_s → nose up; the release writes ``Z_s = −½ρ U_v² A_s C_Ls δ_s``, so its δ_s is
+      our −δ_s); fin drag ``−½ρU²A C_L δ²``; propeller thrust
       ``T = ρ D⁴ K_T(J) |n| n`` with ``K_T`` linear in the advance ratio
       ``J = V_a/(n D)``, ``V_a = (1 − w) U``, delivered as ``(1 − t) T`` (Ch. 9), and its
       torque as a roll moment.
@@ -141,6 +145,7 @@ class Remus100:
         a = 0.5 * p.length_m
         b = 0.5 * p.diameter_m
         self._a = a
+        self._a_cf = 0.5 * p.crossflow_span_factor * p.length_m
         m = p.vehicle_mass_kg
         ix = 0.4 * m * b * b
         iy = 0.2 * m * (a * a + b * b)
@@ -309,17 +314,16 @@ class Remus100:
             m[0] * u + m[1] * v + m[2] * w + m[3] * pr + m[4] * qr + m[5] * rr for m in mrb
         )
         am = self._am_l
-        a1x, a1y, a1z = rb1x + am[0] * u, rb1y + am[1] * v, rb1z + am[2] * w
         a2x += am[3] * pr
         a2y += am[4] * qr
         a2z += am[5] * rr
-        c0 = qr * a1z - rr * a1y
-        c1 = rr * a1x - pr * a1z
-        c2 = pr * a1y - qr * a1x
+        c0 = qr * rb1z - rr * rb1y
+        c1 = rr * rb1x - pr * (rb1z + am[2] * w)
+        c2 = pr * (rb1y + am[1] * v) - qr * rb1x
         c3 = (v * rb1z - w * rb1y) + (qr * a2z - rr * a2y)
         c4 = (w * rb1x - u * rb1z) + (rr * a2x - pr * a2z)
         c5 = (u * rb1y - v * rb1x) + (pr * a2y - qr * a2x)
-        # Linear damping, faded at speed in surge, sway and yaw
+        # Linear damping, faded at speed in surge and sway
         speed = math.sqrt(u * u + v * v + w * w)
         fade = math.exp(-3.0 * speed)
         dl = self._dlin_l
@@ -328,7 +332,7 @@ class Remus100:
         d2 = dl[2] * w
         d3 = dl[3] * pr
         d4 = dl[4] * qr
-        d5 = dl[5] * fade * rr
+        d5 = dl[5] * rr
         # Hull lift and drag (vertical plane) and cross-flow drag
         alpha = math.atan2(w, u)
         ca, sa = math.cos(alpha), math.sin(alpha)
@@ -338,8 +342,7 @@ class Remus100:
         f_lift = q_dyn * cl
         x_ld = -ca * f_drag + sa * f_lift
         z_ld = -sa * f_drag - ca * f_lift
-        iy0, iy1 = _crossflow_integrals(v, rr, self._a)
-        iz0, iz1 = _crossflow_integrals(w, -qr, self._a)
+        iy0, iy1 = _crossflow_integrals(v, rr, self._a_cf)
         k_cf = self._k_cf
         # Restoring forces (Fossen 2021, Ch. 4)
         wb = self._w_minus_b
@@ -368,9 +371,9 @@ class Remus100:
         tau = (
             thrust + x_fins + x_ld - c0 - d0 - r0,
             y_r - k_cf * iy0 - c1 - d1 - r1,
-            z_s + z_ld - k_cf * iz0 - c2 - d2 - r2,
+            z_s + z_ld - c2 - d2 - r2,
             torque - c3 - d3 - r3,
-            -x_fin * z_s + k_cf * iz1 - c4 - d4 - r4,
+            -x_fin * z_s - c4 - d4 - r4,
             x_fin * y_r - k_cf * iy1 - c5 - d5 - r5,
         )
         mi = self._minv_l

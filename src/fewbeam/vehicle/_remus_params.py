@@ -16,10 +16,14 @@ __all__ = ["Remus100Controls", "Remus100Params"]
 class Remus100Params:
     """Physical parameters of a REMUS 100-class torpedo AUV.
 
-    Defaults are the published numbers of Fossen's REMUS 100 model (Fossen 2021,
-    Sec. 8.4.2, and its companion MSS / Python Vehicle Simulator model "remus100"), which
-    take the hull drag from Allen et al. (2000), doi:10.1109/OCEANS.2000.882209, and the
-    propeller coefficients from the Wageningen B-series. Lengths in m, angles in rad.
+    Defaults are one published parameter set: Fossen's REMUS 100 model (Fossen 2021,
+    Sec. 8.4.2) as released in the Python Vehicle Simulator, cybergalactic/
+    PythonVehicleSimulator at commit c717e07 (``vehicles/remus100.py`` as last changed in
+    7e1db8e, 2025-01-15). It takes the hull drag from Allen et al. (2000),
+    doi:10.1109/OCEANS.2000.882209, and the propeller coefficients from the Wageningen
+    B-series. Lengths in m, angles in rad. Where our model deviates from that release
+    (the stern-plane sign, the integrator, the cross-flow quadrature) is listed in
+    ``docs/vehicle.md``.
 
     Parameters
     ----------
@@ -43,23 +47,31 @@ class Remus100Params:
     r44
         Added roll inertia as a fraction of Ix (0.3).
     t_surge_s, t_sway_s, t_heave_s, t_yaw_s
-        Time constants of the linear low-speed damping (20, 20, 20, 5 s).
+        Time constants of the linear damping (20, 20, 20, 1 s); the surge and sway terms
+        fade with speed as ``exp(−3 U)``, the heave and yaw terms do not.
     zeta_roll, zeta_pitch
         Relative damping of the linear roll and pitch damping (0.3, 0.8).
     crossflow_cd
-        2-D cross-flow drag coefficient of a circular section (1.2, Hoerner 1965).
+        2-D cross-flow drag coefficient of the hull section (1.1977: Hoerner's (1965)
+        curve at B/2T = 0.5, interpolated between its digitised points as the release
+        does).
+    crossflow_span_factor
+        Length of the cross-flow strip integral over the hull length (1.05). The release
+        sums 21 stations from −L/2 to L/2, each a strip L/20 wide: the midpoint rule over
+        1.05 L, which we integrate in closed form.
     oswald_efficiency
         Oswald efficiency of the hull's induced drag (0.7).
     rudder_cl, rudder_area_m2
-        Rudder lift slope (0.5 /rad) and area (0.10 × 0.05 m²).
+        Rudder lift slope (0.5 /rad) and area (two fins of 0.00665 m²).
     stern_cl, stern_area_m2
-        Stern-plane lift slope (0.7 /rad) and area of the pair (2 × 0.10 × 0.05 m²).
+        Stern-plane lift slope (0.7 /rad) and area (two fins of 0.00665 m²).
     max_fin_rad
-        Rudder and stern-plane saturation (30°).
+        Rudder and stern-plane saturation (15°).
     max_rpm
         Propeller saturation (1525 rpm; Fossen's model reaches 2.5 m/s there).
     t_fin_s, t_rpm_s
-        First-order time constants of the fin servos and of the propeller shaft (1 s).
+        First-order time constants of the fin servos (0.1 s) and of the propeller
+        shaft (1 s).
     prop_diameter_m
         Propeller diameter (0.14 m, 5.5 in).
     thrust_deduction
@@ -70,11 +82,11 @@ class Remus100Params:
         Wageningen B-series (3 blades, blade-area ratio 0.718, P/D = 1) thrust and torque
         coefficients at J = 0 and at J = ja_max = 0.6632, linearly interpolated in J.
     prop_torque_scale
-        Factor on the propeller's roll moment (0.1, as in Fossen's model to match
-        experiments).
+        Factor on the propeller's roll moment (0.1, as in the release, "to match
+        experimental results").
     internal_step_s
-        RK4 integration step (0.05 s; 2 cm from a 0.005 s reference after a 60 s, 108 m
-        manoeuvre). The autopilot runs at this step too.
+        RK4 integration step (0.05 s; 0.7 cm from a 0.005 s reference after a 60 s,
+        108 m manoeuvre). The autopilot runs at this step too.
 
     Raises
     ------
@@ -101,18 +113,19 @@ class Remus100Params:
     t_surge_s: float = 20.0
     t_sway_s: float = 20.0
     t_heave_s: float = 20.0
-    t_yaw_s: float = 5.0
+    t_yaw_s: float = 1.0
     zeta_roll: float = 0.3
     zeta_pitch: float = 0.8
-    crossflow_cd: float = 1.2
+    crossflow_cd: float = 1.1977
+    crossflow_span_factor: float = 1.05
     oswald_efficiency: float = 0.7
     rudder_cl: float = 0.5
-    rudder_area_m2: float = 0.10 * 0.05
+    rudder_area_m2: float = 2.0 * 0.00665
     stern_cl: float = 0.7
-    stern_area_m2: float = 2.0 * 0.10 * 0.05
-    max_fin_rad: float = math.radians(30.0)
+    stern_area_m2: float = 2.0 * 0.00665
+    max_fin_rad: float = math.radians(15.0)
     max_rpm: float = 1525.0
-    t_fin_s: float = 1.0
+    t_fin_s: float = 0.1
     t_rpm_s: float = 1.0
     prop_diameter_m: float = 0.14
     thrust_deduction: float = 0.1
@@ -141,6 +154,7 @@ class Remus100Params:
             "zeta_roll",
             "zeta_pitch",
             "oswald_efficiency",
+            "crossflow_span_factor",
             "max_fin_rad",
             "max_rpm",
             "t_fin_s",
@@ -214,6 +228,8 @@ class Remus100Controls:
         Rudder angle δ_r (rad); positive gives a positive (starboard) yaw moment.
     stern_plane_rad
         Stern-plane angle δ_s (rad); positive gives a positive (nose-up) pitch moment.
+        The release this model follows counts it the other way (its positive stern plane
+        pitches nose down): its δ_s is our −δ_s.
     propeller_rpm
         Propeller shaft speed n (rpm); positive drives the vehicle forward.
 
