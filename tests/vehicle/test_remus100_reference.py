@@ -64,6 +64,15 @@ def _manoeuvre(rpm: float, rudder_deg: float, stern_deg: float) -> dict[str, flo
     }
 
 
+def _reference(row: dict[str, str], quantity: str, setting: str) -> float:
+    """The CSV value of ``quantity`` for the manoeuvre of ``row`` (same rpm and ``setting``)."""
+    return next(
+        float(r["value"])
+        for r in _rows(row["manoeuvre"], quantity)
+        if (r["rpm"], r[setting]) == (row["rpm"], row[setting])
+    )
+
+
 @pytest.mark.parametrize("row", _rows("straight", "surge_speed"), ids=lambda r: r["rpm"])
 def test_steady_speed_matches_the_release_to_the_printed_digit(row: dict[str, str]) -> None:
     got = _manoeuvre(float(row["rpm"]), 0.0, 0.0)["surge_speed"]
@@ -78,11 +87,7 @@ def test_steady_speed_matches_the_release_to_the_printed_digit(row: dict[str, st
 )
 def test_turn_matches_the_release_within_10_percent(row: dict[str, str], quantity: str) -> None:
     # positive rudder turns to starboard in both; the 20 deg rows are clipped at 15 deg in both
-    ref = next(
-        float(r["value"])
-        for r in _rows("turn", quantity)
-        if (r["rpm"], r["rudder_deg"]) == (row["rpm"], row["rudder_deg"])
-    )
+    ref = _reference(row, quantity, "rudder_deg")
     got = _manoeuvre(float(row["rpm"]), float(row["rudder_deg"]), 0.0)
     assert got["yaw_rate"] > 0.0
     assert got[quantity] == pytest.approx(ref, rel=0.10)
@@ -95,11 +100,7 @@ def test_turn_matches_the_release_within_10_percent(row: dict[str, str], quantit
     ids=lambda r: f"{r['rpm']}rpm-{r['stern_deg']}deg",
 )
 def test_stern_plane_step_matches_the_release(row: dict[str, str], quantity: str) -> None:
-    ref = next(
-        float(r["value"])
-        for r in _rows("stern_step", quantity)
-        if (r["rpm"], r["stern_deg"]) == (row["rpm"], row["stern_deg"])
-    )
+    ref = _reference(row, quantity, "stern_deg")
     # the release's +δ_s (nose down) is our −δ_s: nose down (negative pitch), diving
     got = _manoeuvre(float(row["rpm"]), 0.0, -float(row["stern_deg"]))
     assert got["steady_pitch"] < 0.0

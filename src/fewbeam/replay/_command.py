@@ -12,8 +12,8 @@ from fewbeam import __version__
 from fewbeam._files import write_json_atomic
 from fewbeam.errors import InputError
 from fewbeam.io import RunLog, import_bag, read_run_log
-from fewbeam.replay._core import Progress, ReplayResult, replay_log
-from fewbeam.replay._settings import Method, ReplaySetting, config_from_settings_json, parse_sets
+from fewbeam.replay._core import Progress, ReplayResult, recorded_config, replay_log
+from fewbeam.replay._settings import Method, ReplaySetting, parse_sets
 
 __all__ = [
     "DEFAULT_SENSITIVITIES_DB",
@@ -266,14 +266,8 @@ def replay(
 
 def _toolkit_setting(log: RunLog, overrides: Mapping[str, Any]) -> ReplaySetting:
     """fewbeam's default avoider as recorded (the log's settings and sensitivity)."""
-    sens = None
-    if log.avoidance is not None:
-        try:
-            sens = config_from_settings_json(log.avoidance.settings_json).measurement.sensitivity_db
-        except Exception:  # a foreign producer's settings: the defaults apply
-            sens = None
-    label = "toolkit default" + ("" if sens is None else f", {sens:g} dB")
-    return ReplaySetting(None, overrides, label=label, method="toolkit")
+    sens = recorded_config(log).measurement.sensitivity_db
+    return ReplaySetting(None, overrides, label=f"toolkit default, {sens:g} dB", method="toolkit")
 
 
 def replay_command(

@@ -359,7 +359,9 @@ def _snapshot_index(
     return None
 
 
-def _base_config(log: RunLog, base: AvoiderConfig | None) -> AvoiderConfig:
+def recorded_config(log: RunLog, base: AvoiderConfig | None = None) -> AvoiderConfig:
+    """The settings a replay starts from: ``base``, else the log's recorded ones (with
+    ``background = "estimated"``: a log holds no model background), else the defaults."""
     if base is not None:
         return base
     cfg = AvoiderConfig()
@@ -594,7 +596,7 @@ def replay_log(
         raise InputError("replay_log needs at least one setting")
     if log.n_pings == 0:
         raise InputError("replay_log: the log has no pings")
-    base = _base_config(log, base_config)
+    base = recorded_config(log, base_config)
     configs = [avoider_config(base, s) for s in settings]
     truth = truth_view(log, corridor_half_width_m)
     snap = _snapshot_index(log, truth, snapshot_time_s)
