@@ -90,7 +90,8 @@ class DecisionConfig:
         to collide (``P > saturation_probability``) and the other's risk is within the
         tolerance and less than half of the committed one's
         (a switch between left and right is a side reversal, counted in the run
-        metrics); ``straight`` (hold the course reached) stays allowed. When every
+        metrics); a committed climb or dive gives way to such a turn as soon as its own
+        risk exceeds the tolerance; ``straight`` (hold the course reached) stays allowed. When every
         action is saturated (``saturation_probability``) a committed turn is held.
         ``False``: the paper's memoryless choice, ping by ping.
     saturation_probability

@@ -654,7 +654,11 @@ class DecisionMaker:
         committed. Another one is taken only when the committed one is more likely than
         not to collide (``P > saturation_probability``) and the other's risk is within the
         tolerance and below half of the committed one's (a switch; counted as a side
-        reversal between left and right). Otherwise the committed manoeuvre goes on,
+        reversal between left and right). A committed climb or dive gives way to a turn
+        sooner, once its own risk passes the tolerance: the commitment is there against
+        port-starboard dithering, and a wall through the water column shows in the
+        vertical beams only after the centre beam, so a climb chosen on the centre beam's
+        evidence alone must not be flown into it. Otherwise the committed manoeuvre goes on,
         unless ``straight`` (hold the course reached so far) has a lower expected loss by
         more than the tie tolerance and is no riskier. When every action is saturated, a
         committed turn goes on (turning away until the way is clear, however long that
@@ -673,6 +677,8 @@ class DecisionMaker:
         if held is not None and best not in (held, "straight"):
             tol = self._config.risk_tolerance
             bar = self._config.saturation_probability
+            if held in ("up", "down") and best in ("left", "right"):
+                bar = min(bar, tol)
             if p[held] > bar and p[best] <= min(tol, 0.5 * p[held]):
                 if {held, best} == {"left", "right"}:
                     self._reversals += 1

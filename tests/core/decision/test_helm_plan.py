@@ -143,6 +143,38 @@ def test_a_blocked_committed_side_may_reverse_once_counted() -> None:
     assert res.side_reversals == 1
 
 
+def _dive_then(lower: float) -> tuple[str, str, float]:
+    """Commit to ``down`` (an echo ahead and above), then show ``lower`` in the cells below
+    the track: the action taken, the best one and P(down) then."""
+    dm = _maker(hold_min_decisions=0)
+    first = empty_maps(paper_3d())
+    for j, k, p in ((2, 2, 0.9), (2, 3, 0.5), (1, 2, 0.3), (3, 2, 0.3)):
+        first[0][j, k, 40:44] = p
+    assert dm.choose(tuple(first), SPEED).action == "down"
+    later = empty_maps(paper_3d())
+    for j, k, p in ((2, 2, 0.9), (2, 3, 0.5), (3, 2, 0.3)):
+        later[0][j, k, 40:44] = p
+    later[0][2, :2, 30:60] = lower  # the echo reaches below the track: a wall, say
+    res = dm.choose(tuple(later), SPEED)
+    return res.action, res.best_action, res.collision_probability["down"]
+
+
+def test_a_committed_dive_gives_way_to_a_clear_turn_past_the_tolerance() -> None:
+    """A wall through the water column shows in the vertical beams after the centre beam: a
+    dive chosen on the centre beam alone is left for a clear turn once its risk passes the
+    tolerance (0.1), well before it is more likely than not (a REMUS-100 at 1 m/s once
+    held such a dive for 2.5 s into a wall, safety run c0003-e000057)."""
+    action, best, p_down = _dive_then(0.01)
+    assert 0.1 < p_down < 0.5
+    assert best == "left"
+    assert action == "left"
+    # Below the tolerance the dive goes on.
+    action, best, p_down = _dive_then(0.002)
+    assert p_down < 0.1
+    assert best == "left"
+    assert action == "down"
+
+
 def test_blanking_range_is_never_swept() -> None:
     """Near-field cells every trajectory starts in cannot tell actions apart: not swept."""
     maps = empty_maps(paper_2x2())
