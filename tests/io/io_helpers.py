@@ -1,10 +1,13 @@
-"""Comparison helpers for run logs."""
+"""Comparison helpers for run logs, and a writer of the older (1.0) layout."""
 
 from __future__ import annotations
 
+from pathlib import Path
+
+import netCDF4
 import numpy as np
 
-from fewbeam.io import RunLog
+from fewbeam.io import RunLog, write_run_log
 
 NAV_EXACT = (
     "t_s",
@@ -68,3 +71,36 @@ def assert_avoidance_equal(a: RunLog, b: RunLog) -> None:
     assert_same_array(x.health, y.health)
     assert x.health_flag_names == y.health_flag_names
     assert x.settings_json == y.settings_json
+
+
+def write_format_1_0(path: Path, log: RunLog) -> Path:
+    """``log`` as fewbeam wrote it in layout 1.0: float64 levels, no compression, contiguous
+    variables, fixed dimensions, ``fewbeam_run_log_version = "1.0"``.
+
+    Built by copying a float64 log variable by variable with netCDF4, so that it does not
+    depend on the current writer's encoding of anything but the values.
+    """
+    lossless = write_run_log(path.with_name(f"lossless-{path.name}"), log, level_encoding="float64")
+
+    def copy(src: netCDF4.Group, dst: netCDF4.Group) -> None:
+        for name, dim in src.dimensions.items():
+            dst.createDimension(name, len(dim))
+        for name, var in src.variables.items():
+            var.set_auto_maskandscale(False)
+            attrs = {k: var.getncattr(k) for k in var.ncattrs()}
+            fill = attrs.pop("_FillValue", None)
+            out = dst.createVariable(
+                name, var.datatype, var.dimensions, fill_value=fill, contiguous=bool(var.ndim)
+            )
+            out.set_auto_maskandscale(False)
+            out.setncatts(attrs)
+            out[...] = var[...]
+        dst.setncatts({k: src.getncattr(k) for k in src.ncattrs()})
+        for name, grp in src.groups.items():
+            copy(grp, dst.createGroup(name))
+
+    with netCDF4.Dataset(lossless) as src, netCDF4.Dataset(path, "w", format="NETCDF4") as dst:
+        copy(src, dst)
+        dst.setncattr("fewbeam_run_log_version", "1.0")
+    lossless.unlink()
+    return path

@@ -1,8 +1,10 @@
-"""Replay from files: a bag replays like the log it was exported from; the summary's keys;
+"""Replay from files: a bag replays like the log it was exported from, a compact (packed)
+run log like the log it was written from up to its quantisation; the summary's keys;
 the figures; the settings and overrides; the documented errors."""
 
 from __future__ import annotations
 
+import dataclasses
 import json
 from pathlib import Path
 
@@ -12,7 +14,7 @@ from replay_fixtures import synthetic_log
 
 from fewbeam import AvoiderConfig
 from fewbeam.errors import ConfigError, InputError
-from fewbeam.io import RunLog, export_bag, write_run_log
+from fewbeam.io import LEVEL_STEP_DB, RunLog, export_bag, read_run_log, write_run_log
 from fewbeam.replay import (
     ReplaySetting,
     avoider_config,
@@ -83,6 +85,37 @@ def test_a_bag_replays_like_the_log_it_came_from(
             ra.avoidance.collision_probability, rb.avoidance.collision_probability, rtol=1e-9
         )
         np.testing.assert_array_equal(ra.avoidance.health, rb.avoidance.health)
+
+
+def test_a_compact_log_replays_like_the_log_up_to_its_quantisation(
+    short_log: RunLog, tmp_path: Path
+) -> None:
+    compact = read_run_log(write_run_log(tmp_path / "run.nc", short_log))
+    assert short_log.level_db is not None
+    quantised = dataclasses.replace(
+        short_log, level_db=np.rint(short_log.level_db / LEVEL_STEP_DB) * LEVEL_STEP_DB
+    )
+    settings = [ReplaySetting(4.0), ReplaySetting(10.0, {"boat_noise_rejection": True})]
+    exact = replay_log(short_log, settings)
+    from_file = replay_log(compact, settings)
+    in_memory = replay_log(quantised, settings)
+    for re_, rf, rq in zip(exact.results, from_file.results, in_memory.results, strict=True):
+        # The file adds nothing but the stated quantisation: bit for bit as the levels
+        # rounded to the step in memory.
+        assert rf.avoidance.action == rq.avoidance.action
+        np.testing.assert_array_equal(
+            rf.avoidance.collision_probability, rq.avoidance.collision_probability
+        )
+        # Against the unrounded levels (within 1/128 dB): the same commands, takeovers and
+        # health on this run; the risks move a little because a sample within half a step
+        # of a hard threshold (the detection, the attribution's ranking) can fall on its
+        # other side (here by 1e-3 to 4e-3).
+        assert rf.avoidance.action == re_.avoidance.action
+        np.testing.assert_array_equal(rf.avoidance.takeover, re_.avoidance.takeover)
+        np.testing.assert_array_equal(rf.avoidance.health, re_.avoidance.health)
+        np.testing.assert_allclose(
+            rf.avoidance.collision_probability, re_.avoidance.collision_probability, atol=0.02
+        )
 
 
 def test_replay_writes_the_summary_and_figures(tmp_path: Path) -> None:

@@ -8,6 +8,14 @@ Every read must either return a :class:`~fewbeam.io.RunLog` or raise
 :class:`~fewbeam.errors.FileFormatError` whose message names the file (no other exception,
 no hang); a bag cut short must keep what was read before the cut, bit for bit.
 
+Known limitation: libhdf5 can loop for ever, inside its C code, while opening a file whose
+global heap collection (``GCOL``: variable-length strings, dimension references) was
+zeroed; no Python-level watchdog can interrupt that. The byte mutations of the NetCDF file
+therefore read each copy in a forked child killed after ``HANG_LIMIT_S``: a hang fails the
+test unless the mutated bytes overlap a global heap, where it is counted as
+``netcdf: libhdf5 hang (zeroed global heap)``. Measured 2026-12-18 with HDF5 2.2.0 /
+netCDF-C 4.10.1: 7 of 1440 zeroed-block copies of the layout-1.0 log hang so, all on the heap.
+
 The module-level ``OUTCOMES`` counter is printed at the end (``pytest -s``); the figures in
 ``docs/robustness.md`` come from such a run.
 """
@@ -16,6 +24,9 @@ from __future__ import annotations
 
 import contextlib
 import json
+import multiprocessing
+import os
+import re
 import shutil
 import signal
 from collections import Counter
@@ -173,15 +184,57 @@ def netcdf_bytes(tmp_path_factory: pytest.TempPathFactory) -> bytes:
     return path.read_bytes()
 
 
+def _read_in_child(path: Path) -> None:
+    """Exit 0: a RunLog; 1: a FileFormatError naming the file; 2: anything else."""
+    try:
+        log = read_run_log(path)
+    except FileFormatError as exc:
+        os._exit(1 if str(path) in str(exc) else 2)
+    except BaseException:
+        os._exit(2)
+    os._exit(0 if isinstance(log, RunLog) else 2)
+
+
+def _global_heaps(data: bytes) -> list[tuple[int, int]]:
+    """Byte ranges of the HDF5 global heap collections (signature ``GCOL``, size at +8)."""
+    return [
+        (m.start(), m.start() + int.from_bytes(data[m.start() + 8 : m.start() + 16], "little"))
+        for m in re.finditer(b"GCOL", data)
+    ]
+
+
 @pytest.mark.parametrize("mutation", list(BYTE_MUTATIONS))
 def test_netcdf_byte_mutations(netcdf_bytes: bytes, tmp_path: Path, mutation: str) -> None:
     func, n = BYTE_MUTATIONS[mutation]
     rng = np.random.default_rng(sum(map(ord, mutation)))
+    heaps = _global_heaps(netcdf_bytes)
+    ctx = multiprocessing.get_context("fork")
     errors = 0
     for k in range(n):
         path = tmp_path / f"run_{k}.nc"
-        path.write_bytes(func(netcdf_bytes, rng))
-        errors += expect_log_or_error(lambda p=path: read_run_log(p), path, "netcdf") is None
+        mutated = func(netcdf_bytes, rng)
+        path.write_bytes(mutated)
+        OUTCOMES["files mutated"] += 1
+        child = ctx.Process(target=_read_in_child, args=(path,))
+        child.start()
+        child.join(HANG_LIMIT_S)
+        if child.is_alive():
+            child.kill()
+            child.join()
+            changed = [
+                i
+                for i in range(min(len(mutated), len(netcdf_bytes)))
+                if mutated[i] != netcdf_bytes[i]
+            ]
+            on_heap = bool(changed) and any(
+                lo < changed[-1] + 1 and changed[0] < hi for lo, hi in heaps
+            )
+            assert on_heap, f"reading {path} hung for {HANG_LIMIT_S} s"
+            OUTCOMES["netcdf: libhdf5 hang (zeroed global heap)"] += 1
+            continue
+        assert child.exitcode in (0, 1), f"reading {path}: exit code {child.exitcode}"
+        OUTCOMES["netcdf: read" if child.exitcode == 0 else "netcdf: FileFormatError"] += 1
+        errors += child.exitcode == 1
     assert errors > 0  # the mutations do reach the reader's error paths
 
 

@@ -1,7 +1,8 @@
 """Files: NetCDF4 run logs and ROS 2 bags (needs the ``tools`` extra).
 
 A :class:`RunLog` is the in-memory record of one run. :func:`write_run_log` and
-:func:`read_run_log` store it as NetCDF4 (``docs/run-log-format.md``);
+:func:`read_run_log` store it as NetCDF4 (``docs/run-log-format.md``; levels packed in
+:data:`LEVEL_STEP_DB` steps, compressed);
 :func:`export_bag` and :func:`import_bag` move it to and from ROS 2 bags in sqlite3 or
 MCAP storage (``docs/ros2.md``). :func:`fit_trajectory_model` fits the decision's trajectory
 model to the manoeuvres a log holds, :func:`trajectory_model_toml` writes it as a
@@ -17,7 +18,14 @@ from fewbeam.io._bag_export import (
     sonar_to_body,
 )
 from fewbeam.io._bag_import import BagReadError, import_bag
-from fewbeam.io._netcdf import FORMAT_VERSION, read_run_log, write_run_log
+from fewbeam.io._netcdf import (
+    FORMAT_VERSION,
+    LEVEL_LIMIT_DB,
+    LEVEL_STEP_DB,
+    LevelEncoding,
+    read_run_log,
+    write_run_log,
+)
 from fewbeam.io._runlog import (
     Avoidance,
     Environment,
@@ -38,9 +46,12 @@ __all__ = [
     "DEFAULT_IMAGE_TOPIC",
     "DEFAULT_ODOM_TOPIC",
     "FORMAT_VERSION",
+    "LEVEL_LIMIT_DB",
+    "LEVEL_STEP_DB",
     "Avoidance",
     "BagReadError",
     "Environment",
+    "LevelEncoding",
     "Navigation",
     "Provenance",
     "RawCounts",

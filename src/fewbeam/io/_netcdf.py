@@ -12,12 +12,12 @@ import math
 import os
 import tempfile
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 import numpy.typing as npt
 
-from fewbeam.errors import FewbeamError, FileFormatError
+from fewbeam.errors import FewbeamError, FileFormatError, InputError
 from fewbeam.io._runlog import (
     NAV_FIELDS,
     NO_ACTION,
@@ -31,10 +31,44 @@ from fewbeam.io._runlog import (
 )
 from fewbeam.sonar import Beam, SonarGeometry
 
-__all__ = ["FORMAT_VERSION", "read_run_log", "write_run_log"]
+__all__ = [
+    "FORMAT_VERSION",
+    "LEVEL_LIMIT_DB",
+    "LEVEL_STEP_DB",
+    "LevelEncoding",
+    "read_run_log",
+    "write_run_log",
+]
 
-#: Version of the run-log layout written by this module.
-FORMAT_VERSION = "1.0"
+#: Version of the run-log layout written by this module. ``2.0``: levels packed as int16
+#: and per-ping arrays zlib-compressed in chunks of pings; ``1.0`` files (float64 levels,
+#: uncompressed) still read.
+FORMAT_VERSION = "2.0"
+
+#: How :func:`write_run_log` stores ``echo_level_db``: ``"int16"`` packed (CF
+#: ``scale_factor``, :data:`LEVEL_STEP_DB` steps) or ``"float64"`` (lossless).
+LevelEncoding = Literal["int16", "float64"]
+
+#: Quantisation step of packed levels (dB): 2**-6 dB = 0.015625 dB. A power of two, so
+#: unpacking ``code * step`` is exact and every level on the 1/64 dB grid (whole, half or
+#: quarter dB, say) round-trips bit for bit; others to within half a step. Of the order of
+#: the EK60's 10 log10(2) / 256 ≈ 0.012 dB power step (``docs/run-log-format.md``).
+LEVEL_STEP_DB = 2.0**-6
+
+#: Largest magnitude a packed level may have (dB): 32767 steps, 511.984375 dB. Code
+#: -32768 is the ``_FillValue`` (NaN, a missing sample).
+LEVEL_LIMIT_DB = 32767 * LEVEL_STEP_DB
+
+#: Code of a missing (NaN) level, the packed variable's ``_FillValue``.
+LEVEL_FILL = np.int16(-32768)
+
+#: Pings per HDF5 chunk of the per-ping arrays (10 s at 10 pings per second; 394 kB of
+#: int16 levels for the prototype's 9 x 219 samples before compression).
+PING_CHUNK = 100
+
+#: zlib level of the compressed arrays (with the HDF5 shuffle filter): on the claytor demo
+#: log, 4 is within about 1 % of 9 in size at under half its time.
+ZLIB_LEVEL = 4
 
 BEAM_GROUP = "Sonar/Beam_group1"
 BODY_FRAME = "body frame: x forward, y starboard, z down (right-handed)"
@@ -102,8 +136,54 @@ def _ping_time_var(log: RunLog) -> tuple[str, npt.NDArray[np.float64], dict[str,
     )
 
 
+def pack_levels_db(level_db: npt.NDArray[np.float64]) -> npt.NDArray[np.int16]:
+    """Levels (dB) as int16 codes of :data:`LEVEL_STEP_DB`, NaN as :data:`LEVEL_FILL`.
+
+    ``code = round(level / step)`` (half to even), so ``|code * step - level| <= step / 2``.
+
+    Raises
+    ------
+    InputError
+        A level is infinite or its magnitude exceeds :data:`LEVEL_LIMIT_DB`; the message
+        names the first such sample (ping, beam, bin) and its value.
+
+    Examples
+    --------
+    >>> pack_levels_db(np.array([0.0, 100.25, -3.0, np.nan])).tolist()
+    [0, 6416, -192, -32768]
+    """
+    lv = np.asarray(level_db, dtype=np.float64)
+    missing = np.isnan(lv)
+    bad = ~missing & ~(np.abs(lv) <= LEVEL_LIMIT_DB)
+    if bad.any():
+        where = tuple(int(i) for i in np.argwhere(bad)[0])
+        raise InputError(
+            f"level {float(lv[where])!r} dB at (ping, beam, bin) {where} is outside the "
+            f"packed range [-{LEVEL_LIMIT_DB}, {LEVEL_LIMIT_DB}] dB "
+            f"({int(bad.sum())} such samples); write with level_encoding='float64' to keep it"
+        )
+    codes = np.rint(np.where(missing, 0.0, lv) / LEVEL_STEP_DB).astype(np.int16)
+    codes[missing] = LEVEL_FILL
+    return codes
+
+
+def _chunked(ds: Any, dim: str, n: int, enc: dict[str, dict[str, Any]]) -> None:
+    """Add zlib, shuffle and chunks of :data:`PING_CHUNK` along ``dim`` to ``enc``."""
+    for name, var in ds.variables.items():
+        if dim not in var.dims or var.dtype.kind not in "iuf":
+            continue
+        chunks = tuple(
+            max(1, min(n, PING_CHUNK)) if d == dim else int(ds.sizes[d]) for d in var.dims
+        )
+        enc.setdefault(str(name), {}).update(
+            zlib=True, complevel=ZLIB_LEVEL, shuffle=True, chunksizes=chunks
+        )
+
+
 # ------------------------------------------------------------------------------------ write
-def _datasets(log: RunLog) -> list[tuple[str | None, Any, dict[str, dict[str, Any]]]]:
+def _datasets(
+    log: RunLog, level_encoding: LevelEncoding = "int16"
+) -> list[tuple[str | None, Any, dict[str, dict[str, Any]]]]:
     import xarray as xr
 
     g = log.geometry
@@ -183,11 +263,26 @@ def _datasets(log: RunLog) -> list[tuple[str | None, Any, dict[str, dict[str, An
         ),
     }
     if log.level_db is not None:
-        data["echo_level_db"] = (
-            ("ping_time", "beam", "range_sample"),
-            log.level_db,
-            _attrs("dB re 1 uPa", "received level (NaN: missing sample)"),
-        )
+        if level_encoding == "int16":
+            data["echo_level_db"] = (
+                ("ping_time", "beam", "range_sample"),
+                pack_levels_db(log.level_db),
+                _attrs(
+                    "dB re 1 uPa",
+                    "received level (_FillValue: missing sample)",
+                    scale_factor=LEVEL_STEP_DB,
+                    add_offset=0.0,
+                    comment=f"packed: level = code * scale_factor + add_offset, within "
+                    f"{LEVEL_STEP_DB / 2} dB of the recorded level; code {int(LEVEL_FILL)} "
+                    "(_FillValue) is NaN, a missing sample",
+                ),
+            )
+        else:
+            data["echo_level_db"] = (
+                ("ping_time", "beam", "range_sample"),
+                log.level_db,
+                _attrs("dB re 1 uPa", "received level (NaN: missing sample)"),
+            )
     if log.counts is not None:
         c = log.counts
         data["backscatter_counts"] = (
@@ -230,6 +325,9 @@ def _datasets(log: RunLog) -> list[tuple[str | None, Any, dict[str, dict[str, An
     ):
         if name in beam.variables and beam[name].dtype.kind == "f":
             enc[name] = {"_FillValue": None}
+    if "echo_level_db" in beam.variables and beam["echo_level_db"].dtype == np.int16:
+        enc["echo_level_db"] = {"_FillValue": LEVEL_FILL}
+    _chunked(beam, "ping_time", log.n_pings, enc)
     out.append((BEAM_GROUP, beam, enc))
 
     nav = log.navigation
@@ -249,7 +347,9 @@ def _datasets(log: RunLog) -> list[tuple[str | None, Any, dict[str, dict[str, An
             "frames": "position in world NED; velocities along body axes (x fwd, y stbd, z down)",
         },
     )
-    out.append(("Platform", platform, {str(k): {"_FillValue": None} for k in platform.variables}))
+    plat_enc: dict[str, dict[str, Any]] = {str(k): {"_FillValue": None} for k in platform.variables}
+    _chunked(platform, "time1", nav.n_nav, plat_enc)
+    out.append(("Platform", platform, plat_enc))
 
     if log.environment is not None:
         e = log.environment
@@ -363,6 +463,7 @@ def _avoidance_dataset(log: RunLog, av: Avoidance) -> tuple[str, Any, dict[str, 
         "expected_loss": {"_FillValue": None},
         "ping_time": {"_FillValue": None},
     }
+    _chunked(ds, "ping_time", log.n_pings, enc)
     return "Avoidance", ds, enc
 
 
@@ -402,15 +503,22 @@ def _truth_dataset(log: RunLog, tr: Truth) -> tuple[str, Any, dict[str, dict[str
             ),
         },
     )
-    enc = {
+    enc: dict[str, dict[str, Any]] = {
         k: {"_FillValue": None}
         for k in ("target_position", "clearance", "target_clearance", "ping_time")
     }
+    _chunked(ds, "ping_time", log.n_pings, enc)
     return "Truth", ds, enc
 
 
-def write_run_log(path: str | os.PathLike[str], log: RunLog) -> Path:
+def write_run_log(
+    path: str | os.PathLike[str], log: RunLog, *, level_encoding: LevelEncoding = "int16"
+) -> Path:
     """Write ``log`` to ``path`` as a NetCDF4 run log, atomically.
+
+    The per-ping arrays are zlib-compressed (with shuffle) in chunks of :data:`PING_CHUNK`
+    pings along an unlimited ``ping_time``; everything but packed levels round-trips bit
+    for bit.
 
     Parameters
     ----------
@@ -418,6 +526,9 @@ def write_run_log(path: str | os.PathLike[str], log: RunLog) -> Path:
         Destination file (conventionally ``*.nc``); an existing file is replaced.
     log
         The run.
+    level_encoding
+        ``"int16"`` (default): levels packed in steps of :data:`LEVEL_STEP_DB`, read back
+        within half a step (NaN exactly). ``"float64"``: levels stored as they are.
 
     Returns
     -------
@@ -426,6 +537,9 @@ def write_run_log(path: str | os.PathLike[str], log: RunLog) -> Path:
 
     Raises
     ------
+    InputError
+        ``level_encoding`` is unknown, or ``"int16"`` and a level's magnitude exceeds
+        :data:`LEVEL_LIMIT_DB` (nothing is written).
     FileFormatError
         The file cannot be written (the temporary file is removed; ``path`` is untouched).
 
@@ -443,6 +557,9 @@ def write_run_log(path: str | os.PathLike[str], log: RunLog) -> Path:
     """
     if not isinstance(log, RunLog):
         raise TypeError(f"write_run_log needs a RunLog, got {type(log).__name__}")
+    if level_encoding not in ("int16", "float64"):
+        raise InputError(f"level_encoding must be 'int16' or 'float64', got {level_encoding!r}")
+    datasets = _datasets(log, level_encoding)
     dest = Path(path)
     try:
         fd, tmp_name = tempfile.mkstemp(prefix=f".{dest.name}.", suffix=".tmp", dir=dest.parent)
@@ -452,9 +569,15 @@ def write_run_log(path: str | os.PathLike[str], log: RunLog) -> Path:
     tmp = Path(tmp_name)
     try:
         mode = "w"
-        for group, ds, enc in _datasets(log):
+        for group, ds, enc in datasets:
             ds.to_netcdf(
-                tmp, mode=mode, group=group, engine="netcdf4", format="NETCDF4", encoding=enc
+                tmp,
+                mode=mode,
+                group=group,
+                engine="netcdf4",
+                format="NETCDF4",
+                encoding=enc,
+                unlimited_dims=[d for d in ("ping_time", "time1") if d in ds.dims],
             )
             mode = "a"
         os.replace(tmp, dest)
@@ -482,7 +605,7 @@ def _groups(path: Path) -> set[str]:
 
             walk(nc, "")
             return found
-    except OSError as exc:
+    except (OSError, RuntimeError) as exc:
         raise FileFormatError(f"not a NetCDF4 file ({exc})", path=str(path)) from None
 
 
@@ -513,6 +636,26 @@ def _need(ds: Any, path: Path, group: str, name: str, dims: tuple[str, ...]) -> 
             position=f"group {group}",
         )
     return var
+
+
+def _unpack(var: Any) -> npt.NDArray[np.float64]:
+    """Values of a variable as float64, CF-unpacked if it is an integer with a scale.
+
+    Integer data with ``scale_factor`` or ``add_offset`` becomes ``code * scale_factor +
+    add_offset``, ``NaN`` where it equals ``_FillValue`` (format 2.0 levels); float data
+    (format 1.0, or ``level_encoding="float64"``) is returned as stored.
+    """
+    raw = np.asarray(var.values)
+    attrs = var.attrs
+    if raw.dtype.kind not in "iu" or not ({"scale_factor", "add_offset"} & set(attrs)):
+        return np.asarray(raw, dtype=np.float64)
+    out = raw.astype(np.float64) * float(attrs.get("scale_factor", 1.0)) + float(
+        attrs.get("add_offset", 0.0)
+    )
+    fill = attrs.get("_FillValue", var.encoding.get("_FillValue"))
+    if fill is not None:
+        out[raw == fill] = np.nan
+    return out
 
 
 def _strings(var: Any) -> tuple[str, ...]:
@@ -610,8 +753,9 @@ def read_run_log(path: str | os.PathLike[str]) -> RunLog:
     Raises
     ------
     FileFormatError
-        The file is not NetCDF4, a required group or variable is missing, or a variable has
-        the wrong dimensions; the message names the file, the group and what is missing.
+        The file is not NetCDF4, a required group or variable is missing, a variable has
+        the wrong dimensions, or its data does not decompress; the message names the file,
+        the group and what is missing.
     """
     src = Path(path)
     if not src.is_file():
@@ -631,7 +775,8 @@ def read_run_log(path: str | os.PathLike[str]) -> RunLog:
         raise
     except FewbeamError as exc:
         raise FileFormatError(f"inconsistent content: {exc}", path=str(src)) from None
-    except (KeyError, ValueError, TypeError, OSError) as exc:
+    except (KeyError, ValueError, TypeError, OSError, RuntimeError) as exc:
+        # RuntimeError: netCDF4's "HDF error", e.g. a compressed chunk that does not inflate.
         raise FileFormatError(f"unreadable content: {exc}", path=str(src)) from None
 
 
@@ -642,7 +787,7 @@ def _read(src: Path, groups: set[str]) -> RunLog:
     t = np.asarray(_need(beam, src, BEAM_GROUP, "ping_time", ("ping_time",)).values, np.float64)
     level = counts = None
     if "echo_level_db" in beam.variables:
-        level = np.asarray(_need(beam, src, BEAM_GROUP, "echo_level_db", dims3).values, np.float64)
+        level = _unpack(_need(beam, src, BEAM_GROUP, "echo_level_db", dims3))
     if "backscatter_counts" in beam.variables:
         var = _need(beam, src, BEAM_GROUP, "backscatter_counts", dims3)
         counts = RawCounts(
