@@ -40,10 +40,15 @@ _GL_X, _GL_W = np.polynomial.legendre.leggauss(12)
 
 
 def _piston_factor(x: FloatArray) -> FloatArray:
-    """``(2 J1(x) / x)²`` with the limit 1 at x = 0."""
-    small = np.abs(x) < 1e-8
+    """``(2 J1(x) / x)²`` with the limit 1 at x = 0.
+
+    Below |x| = 10⁻³ the ratio is its series ``1 − x²/8 + x⁴/192`` (the next term is
+    below 10⁻²² there): ``2 J1(x)/x`` rounded near x = 0 can exceed 1 by an ulp.
+    """
+    small = np.abs(x) < 1e-3
     xs = np.where(small, 1.0, x)
-    d = np.where(small, 1.0, 2.0 * j1(xs) / xs)
+    x2 = x * x
+    d = np.where(small, 1.0 - x2 / 8.0 + x2 * x2 / 192.0, 2.0 * j1(xs) / xs)
     out: FloatArray = d * d
     return out
 

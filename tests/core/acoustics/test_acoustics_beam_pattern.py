@@ -227,3 +227,18 @@ def test_rectangular_pattern_is_separable_sinc_squared() -> None:
 def test_errors(call: object, match: str) -> None:
     with pytest.raises(InputError, match=match):
         call()  # type: ignore[operator]
+
+
+def test_piston_pattern_never_exceeds_one_near_the_axis() -> None:
+    """Found by hypothesis: ka = 0.01 at 2e-6 rad gave 1 + 4e-16 (2 J1(x)/x rounded)."""
+    x = np.geomspace(1e-12, 1e-2, 400)
+    b = piston_beam_pattern(1.0, np.arcsin(x))
+    assert np.all(b <= 1.0)
+    assert np.all(np.diff(b) <= 0.0)  # falls off the axis
+    assert float(piston_beam_pattern(0.01, 2.006e-06)) <= 1.0
+    # The series meets the Bessel form at the switch.
+    np.testing.assert_allclose(
+        piston_beam_pattern(1.0, np.arcsin([0.999e-3, 1.001e-3])),
+        [(2 * j1(v) / v) ** 2 for v in (0.999e-3, 1.001e-3)],
+        rtol=1e-14,
+    )
