@@ -222,10 +222,7 @@ class ReplayResult:
             return None
         polar_map = PolarMap(self.log.geometry, result.config.representation)
         probs = [result.snapshot[g.grid.kind] for g in polar_map.grids]
-        cells = _beam_cells(polar_map)
-        if plane is not None:
-            cells = [c for c in cells if _in_plane(polar_map, c, plane)]
-        held = _beams_holding(polar_map, probs, cells, r)
+        held = _beams_holding(polar_map, probs, _beam_cells(polar_map, plane), r)
         names = self.log.geometry.beam_names
         return [names[b] for b in sorted(held)]
 
@@ -319,29 +316,27 @@ def _beams_holding(
     return held
 
 
-def _beam_cells(polar_map: PolarMap) -> list[tuple[int, int, int, int]]:
-    """``(grid index, j, k, beam row)`` for every observed sector of every grid."""
+def _beam_cells(polar_map: PolarMap, plane: Plane | None = None) -> list[tuple[int, int, int, int]]:
+    """``(grid index, j, k, beam row)`` for every observed sector of every grid, or of one
+    slice of the map: the grid of that kind (2 x 2-D), or the beams of that fan (3-D: zero
+    elevation for the horizontal slice, zero azimuth for the vertical one)."""
+    beams = polar_map.geometry.beams
+    fan = {
+        b
+        for b, beam in enumerate(beams)
+        if abs(beam.elevation_rad if plane == "horizontal" else beam.azimuth_rad) < 1e-9
+    }
     out = []
     for gi, g in enumerate(polar_map.grids):
+        kind = g.grid.kind
+        if plane is not None and kind != "3d" and kind != plane:
+            continue
         sb = g.grid.sector_beam
-        for j in range(sb.shape[0]):
-            for k in range(sb.shape[1]):
-                if sb[j, k] >= 0:
-                    out.append((gi, j, k, int(sb[j, k])))
+        for j, k in zip(*np.nonzero(sb >= 0), strict=True):
+            b = int(sb[j, k])
+            if plane is None or kind != "3d" or b in fan:
+                out.append((gi, int(j), int(k), b))
     return out
-
-
-def _in_plane(polar_map: PolarMap, cell: tuple[int, int, int, int], plane: Plane) -> bool:
-    """Whether a ``(grid, j, k, beam)`` cell is in the map's horizontal or vertical slice:
-    the grid of that kind (2 x 2-D), or the beams of that fan (3-D: zero elevation for the
-    horizontal slice, zero azimuth for the vertical one)."""
-    gi, _, _, b = cell
-    kind = polar_map.grids[gi].grid.kind
-    if kind in ("horizontal", "vertical"):
-        return bool(kind == plane)
-    beam = polar_map.geometry.beams[b]
-    off = beam.elevation_rad if plane == "horizontal" else beam.azimuth_rad
-    return abs(off) < 1e-9
 
 
 def _snapshot_index(
