@@ -33,7 +33,7 @@ import numpy as np
 import numpy.typing as npt
 import scipy.sparse as sp
 
-from fewbeam._lru import LRU
+from fewbeam.cache import LRU
 from fewbeam.decision._config import DecisionConfig
 from fewbeam.decision._sweep import swept_cell_operator
 from fewbeam.decision._trajectory import TrajectoryEnsemble, TrajectorySet

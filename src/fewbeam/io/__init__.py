@@ -10,6 +10,7 @@ scenario's ``[avoider.trajectories]`` table (``docs/vehicle.md``).
 """
 
 from fewbeam.io._bag_export import (
+    COV_DIAG,
     DEFAULT_DECISION_TOPIC,
     DEFAULT_IMAGE_TOPIC,
     DEFAULT_ODOM_TOPIC,
@@ -17,13 +18,14 @@ from fewbeam.io._bag_export import (
     export_bag,
     sonar_to_body,
 )
-from fewbeam.io._bag_import import BagReadError, import_bag
+from fewbeam.io._bag_import import CODE_DTYPES, BagReadError, decode_odometry, import_bag
 from fewbeam.io._files import (
     atomic_path,
     default_file_mode,
     write_json_atomic,
     write_text_atomic,
 )
+from fewbeam.io._geometry_from_bag import match_geometry
 from fewbeam.io._netcdf import (
     FORMAT_VERSION,
     LEVEL_LIMIT_DB,
@@ -49,6 +51,8 @@ from fewbeam.io._trajectory_log import (
 )
 
 __all__ = [
+    "CODE_DTYPES",
+    "COV_DIAG",
     "DEFAULT_DECISION_TOPIC",
     "DEFAULT_IMAGE_TOPIC",
     "DEFAULT_ODOM_TOPIC",
@@ -67,11 +71,13 @@ __all__ = [
     "Truth",
     "atomic_path",
     "body_to_sonar",
+    "decode_odometry",
     "default_file_mode",
     "export_bag",
     "fit_trajectory_log",
     "fit_trajectory_model",
     "import_bag",
+    "match_geometry",
     "read_run_log",
     "sonar_to_body",
     "trajectory_model_toml",

@@ -37,10 +37,10 @@ from fewbeam.io._runlog import (
 from fewbeam.rotation import euler_zyx_from_matrix, matrix_from_quaternion
 from fewbeam.sonar import Beam, SonarGeometry
 
-__all__ = ["BagReadError", "import_bag"]
+__all__ = ["CODE_DTYPES", "BagReadError", "decode_odometry", "import_bag"]
 
 #: The navigation fields an Odometry message carries (all but the altitude), in the order
-#: of :data:`~fewbeam.io._runlog.NAV_FIELDS` and of ``_decode_odometry``'s values.
+#: of :data:`~fewbeam.io._runlog.NAV_FIELDS` and of ``decode_odometry``'s values.
 _ODOMETRY_FIELDS = tuple(f for f in NAV_FIELDS if f != "altitude_m")
 
 Layout = Literal["range-major", "beam-major"]
@@ -272,7 +272,7 @@ def _euler_from_quaternion(q: tuple[float, float, float, float], enu: bool) -> t
     return euler_zyx_from_matrix(R)
 
 
-def _decode_odometry(msg: Any, convention: str) -> list[float]:
+def decode_odometry(msg: Any, convention: str) -> list[float]:
     enu = convention == "enu" or (
         convention == "auto"
         and not (
@@ -422,7 +422,7 @@ def import_bag(
                         _decode_image(msg, col, layout)
                         col.ping_ns.append(stamp)
                     elif kinds[cid] == ODOM_TYPE:
-                        col.nav.append((stamp, _decode_odometry(msg, odom_convention)))
+                        col.nav.append((stamp, decode_odometry(msg, odom_convention)))
                     else:
                         col.decisions.append((stamp, msg))
                 except Exception as exc:

@@ -29,9 +29,7 @@ import numpy.typing as npt
 
 from fewbeam.errors import FewbeamError
 from fewbeam.health import Health, HealthFlag
-from fewbeam.io._bag_export import COV_DIAG, sonar_to_body
-from fewbeam.io._bag_import import CODE_DTYPES, _decode_odometry
-from fewbeam.io._geometry_from_bag import match_geometry
+from fewbeam.io import CODE_DTYPES, COV_DIAG, decode_odometry, match_geometry, sonar_to_body
 from fewbeam.live import _ros2_types as msgs
 from fewbeam.live._config import CalibrationConfig, Ros2NavConfig, Ros2SinkConfig, Ros2SonarConfig
 from fewbeam.live._ros2_dds import DomainLease, dds_topic_name, reader_qos, writer_qos
@@ -205,7 +203,7 @@ def nav_from_odometry(
     ValueError
         The values do not make a :class:`fewbeam.navigation.NavState` (not finite).
     """
-    v = _decode_odometry(msg, convention)
+    v = decode_odometry(msg, convention)
     north, east, depth, roll, pitch, heading, speed, sway, heave, yaw_rate, pitch_rate = v
     tcov = np.asarray(msg.twist.covariance, dtype=np.float64)
 

@@ -20,7 +20,7 @@ from typing import Any
 import numpy as np
 
 from fewbeam.avoider import Avoider
-from fewbeam.io._bag_export import body_to_sonar
+from fewbeam.io import body_to_sonar
 from fewbeam.live import _ros2_types as msgs
 from fewbeam.live._config import Ros2SinkConfig, Ros2SonarConfig
 from fewbeam.live._ros2 import Ros2Sink, Ros2SonarSource

@@ -8,7 +8,7 @@ import numpy as np
 import numpy.typing as npt
 import scipy.sparse as sp
 
-from fewbeam._lru import LRU
+from fewbeam.cache import LRU
 from fewbeam.checks import bounded
 from fewbeam.errors import InputError
 from fewbeam.map import PolarGrid
