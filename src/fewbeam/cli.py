@@ -16,12 +16,12 @@ See ``docs/cli.md``.
 
 from __future__ import annotations
 
-import importlib
 import json
 import sys
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
+from contextlib import contextmanager
 from pathlib import Path
-from typing import Annotated, Any, Literal
+from typing import TYPE_CHECKING, Annotated, Any, Literal
 
 import typer
 from rich.console import Console
@@ -30,6 +30,9 @@ from rich.table import Table
 
 from fewbeam import __version__
 from fewbeam.errors import ConfigError, FewbeamError, FileFormatError, InputError
+
+if TYPE_CHECKING:
+    from fewbeam.live import LiveContext
 
 __all__ = ["EXIT_BAD_INPUT", "EXIT_FAILURE", "EXIT_INTERRUPTED", "EXIT_OK", "app", "main"]
 
@@ -40,23 +43,6 @@ EXIT_INTERRUPTED = 130
 
 #: Errors that mean "the input is wrong" (exit 2) rather than "the run failed" (exit 1).
 BAD_INPUT_ERRORS: tuple[type[FewbeamError], ...] = (ConfigError, InputError, FileFormatError)
-
-#: Library entry points of the commands, imported when the command runs.
-ENTRY_POINTS: dict[str, tuple[str, str]] = {
-    "run": ("fewbeam.scenario", "run_scenario"),
-    "replay": ("fewbeam.replay", "replay_command"),
-    "export": ("fewbeam.io", "export_bag"),
-    "read_log": ("fewbeam.io", "read_run_log"),
-    "import": ("fewbeam.io", "import_bag"),
-    "write_log": ("fewbeam.io", "write_run_log"),
-    "campaign": ("fewbeam.campaign", "run_campaign"),
-    "load_campaign": ("fewbeam.campaign", "load_campaign"),
-    "bench": ("fewbeam.bench", "run_benchmarks"),
-    "live": ("fewbeam.live", "live_command"),
-    "emulate": ("fewbeam.live._emulator", "emulate_fan"),
-    "fit_trajectories": ("fewbeam.io", "fit_trajectory_log"),
-    "trajectory_toml": ("fewbeam.io", "trajectory_model_toml"),
-}
 
 
 class _UnavailableError(Exception):
@@ -93,19 +79,22 @@ def _stdout() -> Console:
     return Console(file=sys.stdout, soft_wrap=True, highlight=False)
 
 
-def _entry(name: str, command: str) -> Callable[..., Any]:
-    """The library function behind ``command``, or :class:`_UnavailableError`."""
-    module_name, attr = ENTRY_POINTS[name]
+@contextmanager
+def _entry_point(command: str) -> Iterator[None]:
+    """Import the library functions behind ``command`` in this block.
+
+    Each command imports what it calls when it runs (``fewbeam --help`` stays quick, and a
+    command whose optional part is missing fails alone), by name, so mypy checks every
+    call against the library's signature. A fewbeam module or function missing from this
+    build raises :class:`_UnavailableError`; a missing optional dependency (``pyarrow``,
+    ...) passes through, for :func:`guarded` to name the extra that installs it.
+    """
     try:
-        module = importlib.import_module(module_name)
-    except ModuleNotFoundError as exc:
-        if exc.name and module_name.startswith(exc.name):
+        yield
+    except ImportError as exc:
+        if (exc.name or "").split(".")[0] == "fewbeam":
             raise _UnavailableError(command) from None
         raise
-    func = getattr(module, attr, None)
-    if not callable(func):
-        raise _UnavailableError(command)
-    return func  # type: ignore[no-any-return]
 
 
 def error_lines(exc: BaseException) -> list[str]:
@@ -185,13 +174,8 @@ def cmd_scenarios() -> int:
     return EXIT_OK
 
 
-def _print_summary(summary: Any, out_dir: Path) -> None:
+def _print_summary(summary: dict[str, Any], out_dir: Path) -> None:
     console = _stdout()
-    if not isinstance(summary, dict):
-        summary = getattr(summary, "summary", None)
-    if not isinstance(summary, dict):
-        console.print(f"outputs in {out_dir}")
-        return
     keys = (
         "scenario",
         "seed",
@@ -221,7 +205,9 @@ def cmd_run(scenario: str, out: Path | None, sets: Sequence[str], *, quiet: bool
     from fewbeam.scenario import load_scenario
 
     sc = load_scenario(scenario, overrides=parse_overrides(sets))
-    run_scenario = _entry("run", "run")
+    with _entry_point("run"):
+        from fewbeam.scenario import run_scenario
+
     out_dir = out if out is not None else Path("runs") / sc.scenario.name
     if quiet or not sys.stderr.isatty():
         result = run_scenario(sc, out_dir)
@@ -240,7 +226,7 @@ def cmd_run(scenario: str, out: Path | None, sets: Sequence[str], *, quiet: bool
                 bar.update(task, completed=min(max(float(fraction), 0.0), 1.0))
 
             result = run_scenario(sc, out_dir, progress=progress)
-    _print_summary(getattr(result, "summary", result), out_dir)
+    _print_summary(result, out_dir)
     return EXIT_OK
 
 
@@ -286,7 +272,9 @@ def cmd_replay(
     _existing(log, "run log or bag")
     sens = parse_sensitivities(sensitivity) if sensitivity is not None else None
     parse_overrides(sets)  # validate the --set syntax before any work
-    replay_command = _entry("replay", "replay")
+    with _entry_point("replay"):
+        from fewbeam.replay import replay_command
+
     out_dir = out if out is not None else Path("runs") / f"replay-{log.stem}"
     summary = replay_command(
         log,
@@ -332,21 +320,23 @@ def _print_replay(summary: dict[str, Any], out_dir: Path) -> None:
     console.print(f"outputs in {out_dir}")
 
 
-def cmd_export(log: Path, to: Path, storage: str) -> int:
+def cmd_export(log: Path, to: Path, storage: Literal["sqlite3", "mcap"]) -> int:
     """Export a NetCDF run log to a ROS 2 bag."""
     _existing(log, "run log")
-    read_run_log = _entry("read_log", "export")
-    export_bag = _entry("export", "export")
+    with _entry_point("export"):
+        from fewbeam.io import export_bag, read_run_log
+
     written = export_bag(read_run_log(log), to, storage)
     _stdout().print(f"wrote {written}")
     return EXIT_OK
 
 
-def cmd_import(bag: Path, to: Path, layout: str) -> int:
+def cmd_import(bag: Path, to: Path, layout: Literal["range-major", "beam-major"]) -> int:
     """Import a ROS 2 bag into a NetCDF run log."""
     _existing(bag, "bag")
-    import_bag = _entry("import", "import")
-    write_run_log = _entry("write_log", "import")
+    with _entry_point("import"):
+        from fewbeam.io import import_bag, write_run_log
+
     written = write_run_log(to, import_bag(bag, layout=layout))
     _stdout().print(f"wrote {written}")
     return EXIT_OK
@@ -368,9 +358,8 @@ def cmd_campaign(
         raise InputError("--workers and --scheduler: give one or the other, not both")
     if workers is not None and workers < 0:
         raise InputError(f"--workers: expected an integer >= 0 (got {workers})")
-    load_campaign = _entry("load_campaign", "campaign")
-    run_campaign = _entry("campaign", "campaign")
-    from fewbeam.campaign import rich_progress
+    with _entry_point("campaign"):
+        from fewbeam.campaign import load_campaign, rich_progress, run_campaign
 
     spec = load_campaign(campaign)  # validates before anything is written
     out_dir = out if out is not None else Path("runs") / Path(campaign).stem
@@ -384,15 +373,16 @@ def cmd_campaign(
             only=list(only) or None,
         )
     _stdout().print(str(result))
-    return EXIT_OK if getattr(result, "complete", True) else EXIT_FAILURE
+    return EXIT_OK if result.complete else EXIT_FAILURE
 
 
 def cmd_bench(quick: bool, json_file: Path | None) -> int:
     """Run the benchmark suite."""
-    run_benchmarks = _entry("bench", "bench")
+    with _entry_point("bench"):
+        from fewbeam.bench import run_benchmarks
+
     result = run_benchmarks(quick=quick, json_path=json_file)
-    if result is not None:
-        _stdout().print(str(result))
+    _stdout().print(str(result))
     return EXIT_OK
 
 
@@ -405,10 +395,12 @@ def cmd_live(
     sets: Sequence[str],
 ) -> int:
     """Run the avoider live until interrupted; print where the run went and what it did."""
-    live_command = _entry("live", "live")
+    with _entry_point("live"):
+        from fewbeam.live import live_command
+
     err = _stderr()
 
-    def ready(context: Any, run_dir: Path) -> None:
+    def ready(context: LiveContext, run_dir: Path) -> None:
         g = context.geometry
         err.print(
             f"fewbeam live {context.name}: {g.n_beams} beams x {g.n_bins} bins to "
@@ -443,9 +435,9 @@ def cmd_emulate(
     """Serve emulated Ping2s on a ping2_fan configuration's loopback addresses until Ctrl-C."""
     import threading
 
-    from fewbeam.live import load_live_config
+    with _entry_point("emulate"):
+        from fewbeam.live import emulate_fan, load_live_config
 
-    emulate_fan = _entry("emulate", "emulate")
     cfg = load_live_config(config)
     stop = threading.Event()
     out = _stdout()
@@ -485,7 +477,9 @@ def cmd_validate(file: Path) -> int:
         )
         return EXIT_OK
     if "campaign" in data:
-        load_campaign = _entry("load_campaign", "validate of campaign files")
+        with _entry_point("validate of campaign files"):
+            from fewbeam.campaign import load_campaign
+
         load_campaign(file)
         _stdout().print(f"ok: {file}: a valid campaign")
         return EXIT_OK
@@ -507,14 +501,15 @@ def cmd_fit_trajectories(log: Path, out: Path | None, min_duration_s: float = 2.
     _existing(log, "run log")
     if not (min_duration_s > 0.0 and min_duration_s < float("inf")):
         raise InputError(f"--min-duration: expected a number of seconds > 0 (got {min_duration_s})")
-    fit_log = _entry("fit_trajectories", "fit-trajectories")
-    to_toml = _entry("trajectory_toml", "fit-trajectories")
-    fit = fit_log(log, min_duration_s=min_duration_s)
+    with _entry_point("fit-trajectories"):
+        from fewbeam.io import fit_trajectory_log, trajectory_model_toml
+
+    fit = fit_trajectory_log(log, min_duration_s=min_duration_s)
     title = (
         f"fewbeam fit-trajectories {log.name}: {fit.n_turns} turn(s) {fit.turn_s:.1f} s, "
         f"{fit.n_climbs} climb(s) {fit.climb_s:.1f} s, {fit.n_holds} straight hold(s)"
     )
-    text = to_toml(fit.model, fit.notes, title=title)
+    text = trajectory_model_toml(fit.model, fit.notes, title=title)
     console = _stdout()
     console.print(text, markup=False, emoji=False, end="")
     if out is not None:

@@ -94,12 +94,7 @@ def test_run_calls_the_runner_with_overrides_and_prints_summary(
         calls.append((scenario, out_dir))
         return {"scenario": scenario.scenario.name, "collided": False, "n_pings": 100}
 
-    real_entry = cli._entry
-    monkeypatch.setattr(
-        cli,
-        "_entry",
-        lambda name, command: fake_run if name == "run" else real_entry(name, command),
-    )
+    monkeypatch.setattr("fewbeam.scenario.run_scenario", fake_run)
     path = write(tmp_path, MINIMAL)
     out = tmp_path / "o"
     result = invoke(runner, "run", str(path), "--out", str(out), "--set", "scenario.seed=9")
@@ -163,13 +158,11 @@ def test_guarded_maps_errors_to_exit_codes(capsys: pytest.CaptureFixture[str]) -
         cli.guarded("x", raises(ConfigError("boom")), debug=True)
 
 
-def test_unavailable_entry_point(monkeypatch: pytest.MonkeyPatch) -> None:
-    monkeypatch.setitem(cli.ENTRY_POINTS, "bench", ("fewbeam.no_such_module", "f"))
-    with pytest.raises(cli._UnavailableError):
-        cli._entry("bench", "bench")
-    monkeypatch.setitem(cli.ENTRY_POINTS, "bench", ("fewbeam.errors", "no_such_function"))
-    with pytest.raises(cli._UnavailableError):
-        cli._entry("bench", "bench")
+def test_unavailable_entry_point() -> None:
+    with pytest.raises(cli._UnavailableError), cli._entry_point("bench"):
+        import fewbeam.no_such_module  # type: ignore[import-not-found]  # noqa: F401
+    with pytest.raises(cli._UnavailableError), cli._entry_point("bench"):
+        from fewbeam.errors import no_such_function  # type: ignore[attr-defined]  # noqa: F401
 
 
 def test_main_returns_exit_code(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:

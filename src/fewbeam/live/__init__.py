@@ -5,7 +5,12 @@ Sources turn a sonar's pings and a vehicle's navigation into time-stamped events
 sinks publish its decisions, set-points and health (:class:`Sink`). Every ping and
 decision is appended to a run log that ``fewbeam replay`` reads unchanged. See
 ``docs/live.md``.
+
+:func:`emulate_fan` (``fewbeam emulate``) is imported on first use: it needs brping, which
+the rest of the package does not.
 """
+
+from typing import TYPE_CHECKING, Any
 
 from fewbeam.live._command import live_command, run_directory
 from fewbeam.live._config import LiveConfig, build_live_geometry, load_live_config
@@ -22,6 +27,9 @@ from fewbeam.live._types import (
     Source,
 )
 
+if TYPE_CHECKING:
+    from fewbeam.live._emulator import emulate_fan
+
 __all__ = [
     "Event",
     "InputFault",
@@ -35,9 +43,19 @@ __all__ = [
     "Sink",
     "Source",
     "build_live_geometry",
+    "emulate_fan",
     "live_avoider_config",
     "live_command",
     "load_live_config",
     "run_directory",
     "run_live",
 ]
+
+
+def __getattr__(name: str) -> Any:
+    """The names imported on first use (PEP 562)."""
+    if name == "emulate_fan":
+        from fewbeam.live._emulator import emulate_fan
+
+        return emulate_fan
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
