@@ -692,7 +692,8 @@ def _campaign(
     ] = None,
     out: OutOption = None,
     only: Annotated[
-        list[str] | None, typer.Option("--only", help="Run only this run id (repeatable).")
+        list[str] | None,
+        typer.Option("--only", metavar="RUN_ID", help="Run only this run id (repeatable)."),
     ] = None,
 ) -> None:
     """Run a Monte Carlo campaign; results as Parquet, resumable."""
