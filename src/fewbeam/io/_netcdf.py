@@ -181,121 +181,69 @@ def _chunked(ds: Any, dim: str, n: int, enc: dict[str, dict[str, Any]]) -> None:
 
 
 # ------------------------------------------------------------------------------------ write
-def _datasets(
-    log: RunLog, level_encoding: LevelEncoding = "int16"
-) -> list[tuple[str | None, Any, dict[str, dict[str, Any]]]]:
+#: One group of the file: its path (``None``: the root), its dataset and its encoding.
+_Group = tuple[str | None, Any, dict[str, dict[str, Any]]]
+
+
+def _datasets(log: RunLog, level_encoding: LevelEncoding = "int16") -> list[_Group]:
+    """The groups of ``log``'s file, in the order they are written (parents first)."""
+    groups = [
+        _root_dataset(log.provenance),
+        _sonar_dataset(),
+        _beam_group_dataset(log, level_encoding),
+        _platform_dataset(log.navigation),
+    ]
+    if log.environment is not None:
+        groups.append(_environment_dataset(log.environment))
+    if log.avoidance is not None:
+        groups.append(_avoidance_dataset(log, log.avoidance))
+    if log.truth is not None:
+        groups.append(_truth_dataset(log, log.truth))
+    groups.append(_provenance_dataset(log.provenance))
+    return groups
+
+
+def _root_dataset(p: Provenance) -> _Group:
+    """The root group: conventions and global attributes, no variables."""
     import xarray as xr
 
-    g = log.geometry
-    out: list[tuple[str | None, Any, dict[str, dict[str, Any]]]] = []
     root = xr.Dataset(
         attrs={
             "Conventions": "CF-1.8, SONAR-netCDF4-1.0, ACDD-1.3",
-            "title": f"fewbeam run log: {log.provenance.source}",
+            "title": f"fewbeam run log: {p.source}",
             "keywords": "forward-looking sonar, collision avoidance, AUV",
-            "date_created": log.provenance.created_utc,
+            "date_created": p.created_utc,
             "fewbeam_run_log_version": FORMAT_VERSION,
             "sonar_convention_name": "SONAR-netCDF4",
             "sonar_convention_version": "1.0",
         }
     )
-    out.append((None, root, {}))
-    out.append(
-        (
-            "Sonar",
-            xr.Dataset(
-                attrs={
-                    "sonar_type": "forward-looking sonar (few beams)",
-                    "beam_group_descr": "Beam_group1: all beams of the sonar",
-                }
-            ),
-            {},
-        )
-    )
+    return None, root, {}
 
-    enc: dict[str, dict[str, Any]] = {}
-    units = np.array(g.beam_unit_vectors_body)
-    data: dict[str, Any] = {
-        "beam_direction_x": (
-            "beam",
-            units[:, 0],
-            _attrs("1", "beam axis, body x component", comment=BODY_FRAME),
-        ),
-        "beam_direction_y": (
-            "beam",
-            units[:, 1],
-            _attrs("1", "beam axis, body y component", comment=BODY_FRAME),
-        ),
-        "beam_direction_z": (
-            "beam",
-            units[:, 2],
-            _attrs("1", "beam axis, body z component", comment=BODY_FRAME),
-        ),
-        "beam_azimuth": (
-            "beam",
-            np.array([b.azimuth_rad for b in g.beams]),
-            _attrs("rad", "beam centre azimuth, positive to starboard"),
-        ),
-        "beam_elevation": (
-            "beam",
-            np.array([b.elevation_rad for b in g.beams]),
-            _attrs("rad", "beam centre elevation, positive up"),
-        ),
-        "beamwidth_azimuth": (
-            "beam",
-            np.array([b.azimuth_width_rad for b in g.beams]),
-            _attrs("rad", "full beam width in azimuth at the contour", contour_db=g.contour_db),
-        ),
-        "beamwidth_elevation": (
-            "beam",
-            np.array([b.elevation_width_rad for b in g.beams]),
-            _attrs("rad", "full beam width in elevation at the contour", contour_db=g.contour_db),
-        ),
-        "beam_fans": (
-            "beam",
-            np.array(["".join(b.fans) for b in g.beams], dtype=object),
-            _attrs(None, "fans of the beam: H (horizontal), V (vertical) or HV"),
-        ),
-        "echo_range": (
-            "range_sample",
-            np.array(g.bin_centres_m),
-            _attrs("m", "range of the range-sample centre"),
-        ),
-    }
+
+def _sonar_dataset() -> _Group:
+    """The ``Sonar`` group: what kind of sonar, and its one beam group."""
+    import xarray as xr
+
+    sonar = xr.Dataset(
+        attrs={
+            "sonar_type": "forward-looking sonar (few beams)",
+            "beam_group_descr": "Beam_group1: all beams of the sonar",
+        }
+    )
+    return "Sonar", sonar, {}
+
+
+def _beam_group_dataset(log: RunLog, level_encoding: LevelEncoding) -> _Group:
+    """The ``Sonar/Beam_group1`` group: the geometry and the per-ping echoes."""
+    import xarray as xr
+
+    g = log.geometry
+    data = _beam_variables(g)
     if log.level_db is not None:
-        if level_encoding == "int16":
-            data["echo_level_db"] = (
-                ("ping_time", "beam", "range_sample"),
-                pack_levels_db(log.level_db),
-                _attrs(
-                    "dB re 1 uPa",
-                    "received level (_FillValue: missing sample)",
-                    scale_factor=LEVEL_STEP_DB,
-                    add_offset=0.0,
-                    comment=f"packed: level = code * scale_factor + add_offset, within "
-                    f"{LEVEL_STEP_DB / 2} dB of the recorded level; code {int(LEVEL_FILL)} "
-                    "(_FillValue) is NaN, a missing sample",
-                ),
-            )
-        else:
-            data["echo_level_db"] = (
-                ("ping_time", "beam", "range_sample"),
-                log.level_db,
-                _attrs("dB re 1 uPa", "received level (NaN: missing sample)"),
-            )
+        data["echo_level_db"] = _level_variable(log.level_db, level_encoding)
     if log.counts is not None:
-        c = log.counts
-        data["backscatter_counts"] = (
-            ("ping_time", "beam", "range_sample"),
-            c.counts,
-            _attrs(
-                "1",
-                "raw sample values as delivered by the sonar",
-                comment="level_db = counts * scale_db_per_count + offset_db - "
-                "(tvg_spreading_db * log10(r / 1 m) + 2 * tvg_absorption_db_per_m * r)",
-                **{k: float(getattr(c, k)) for k in COUNT_ATTRS},  # type: ignore[arg-type]
-            ),
-        )
+        data["backscatter_counts"] = _counts_variable(log.counts)
     coords = {
         "ping_time": _ping_time_var(log),
         "beam": ("beam", np.array(g.beam_names, dtype=object), _attrs(None, "beam name")),
@@ -306,8 +254,8 @@ def _datasets(
         ),
     }
     beam = xr.Dataset(
-        {k: xr.Variable(v[0], v[1], v[2]) for k, v in data.items()},
-        coords={k: xr.Variable(v[0], v[1], v[2]) for k, v in coords.items()},
+        {k: xr.Variable(*v) for k, v in data.items()},
+        coords={k: xr.Variable(*v) for k, v in coords.items()},
         attrs={
             "beam_mode": "vertical and horizontal fans",
             "max_range_m": g.max_range_m,
@@ -317,20 +265,114 @@ def _datasets(
             "beam_direction_frame": BODY_FRAME,
         },
     )
+    enc = _beam_group_encoding(beam)
+    _chunked(beam, "ping_time", log.n_pings, enc)
+    return BEAM_GROUP, beam, enc
+
+
+def _beam_variables(g: SonarGeometry) -> dict[str, Any]:
+    """Per-beam directions, widths and fans, and the range of each sample, as variables."""
+    units = np.array(g.beam_unit_vectors_body)
+    data: dict[str, Any] = {
+        f"beam_direction_{c}": (
+            "beam",
+            units[:, k],
+            _attrs("1", f"beam axis, body {c} component", comment=BODY_FRAME),
+        )
+        for k, c in enumerate("xyz")
+    }
+    data["beam_azimuth"] = (
+        "beam",
+        np.array([b.azimuth_rad for b in g.beams]),
+        _attrs("rad", "beam centre azimuth, positive to starboard"),
+    )
+    data["beam_elevation"] = (
+        "beam",
+        np.array([b.elevation_rad for b in g.beams]),
+        _attrs("rad", "beam centre elevation, positive up"),
+    )
+    data["beamwidth_azimuth"] = (
+        "beam",
+        np.array([b.azimuth_width_rad for b in g.beams]),
+        _attrs("rad", "full beam width in azimuth at the contour", contour_db=g.contour_db),
+    )
+    data["beamwidth_elevation"] = (
+        "beam",
+        np.array([b.elevation_width_rad for b in g.beams]),
+        _attrs("rad", "full beam width in elevation at the contour", contour_db=g.contour_db),
+    )
+    data["beam_fans"] = (
+        "beam",
+        np.array(["".join(b.fans) for b in g.beams], dtype=object),
+        _attrs(None, "fans of the beam: H (horizontal), V (vertical) or HV"),
+    )
+    data["echo_range"] = (
+        "range_sample",
+        np.array(g.bin_centres_m),
+        _attrs("m", "range of the range-sample centre"),
+    )
+    return data
+
+
+def _level_variable(
+    level_db: npt.NDArray[np.float64], level_encoding: LevelEncoding
+) -> tuple[tuple[str, str, str], npt.NDArray[Any], dict[str, Any]]:
+    """``echo_level_db``: packed as int16 codes, or float64 as recorded."""
+    dims = ("ping_time", "beam", "range_sample")
+    if level_encoding == "int16":
+        return (
+            dims,
+            pack_levels_db(level_db),
+            _attrs(
+                "dB re 1 uPa",
+                "received level (_FillValue: missing sample)",
+                scale_factor=LEVEL_STEP_DB,
+                add_offset=0.0,
+                comment=f"packed: level = code * scale_factor + add_offset, within "
+                f"{LEVEL_STEP_DB / 2} dB of the recorded level; code {int(LEVEL_FILL)} "
+                "(_FillValue) is NaN, a missing sample",
+            ),
+        )
+    return dims, level_db, _attrs("dB re 1 uPa", "received level (NaN: missing sample)")
+
+
+def _counts_variable(
+    c: RawCounts,
+) -> tuple[tuple[str, str, str], npt.NDArray[Any], dict[str, Any]]:
+    """``backscatter_counts``: the raw samples, with their conversion to dB as attributes."""
+    return (
+        ("ping_time", "beam", "range_sample"),
+        c.counts,
+        _attrs(
+            "1",
+            "raw sample values as delivered by the sonar",
+            comment="level_db = counts * scale_db_per_count + offset_db - "
+            "(tvg_spreading_db * log10(r / 1 m) + 2 * tvg_absorption_db_per_m * r)",
+            **{k: float(getattr(c, k)) for k in COUNT_ATTRS},  # type: ignore[arg-type]
+        ),
+    )
+
+
+def _beam_group_encoding(beam: Any) -> dict[str, dict[str, Any]]:
+    """No ``_FillValue`` on the float variables; packed levels' fill is :data:`LEVEL_FILL`."""
+    enc: dict[str, dict[str, Any]] = {}
     for name in (
         "echo_level_db",
         "echo_range",
         "ping_time",
-        *[k for k in data if k.startswith("beam")],
+        *[str(k) for k in beam.data_vars if str(k).startswith("beam")],
     ):
         if name in beam.variables and beam[name].dtype.kind == "f":
             enc[name] = {"_FillValue": None}
     if "echo_level_db" in beam.variables and beam["echo_level_db"].dtype == np.int16:
         enc["echo_level_db"] = {"_FillValue": LEVEL_FILL}
-    _chunked(beam, "ping_time", log.n_pings, enc)
-    out.append((BEAM_GROUP, beam, enc))
+    return enc
 
-    nav = log.navigation
+
+def _platform_dataset(nav: Navigation) -> _Group:
+    """The ``Platform`` group: navigation on its own time axis ``time1``."""
+    import xarray as xr
+
     nav_vars = {
         NAV_VARIABLES[f][0]: xr.Variable("time1", nav.column(f), _attrs(*NAV_VARIABLES[f][1:]))
         for f in NAV_FIELDS
@@ -347,26 +389,28 @@ def _datasets(
             "frames": "position in world NED; velocities along body axes (x fwd, y stbd, z down)",
         },
     )
-    plat_enc: dict[str, dict[str, Any]] = {str(k): {"_FillValue": None} for k in platform.variables}
-    _chunked(platform, "time1", nav.n_nav, plat_enc)
-    out.append(("Platform", platform, plat_enc))
+    enc: dict[str, dict[str, Any]] = {str(k): {"_FillValue": None} for k in platform.variables}
+    _chunked(platform, "time1", nav.n_nav, enc)
+    return "Platform", platform, enc
 
-    if log.environment is not None:
-        e = log.environment
-        env = xr.Dataset(
-            {
-                ENV_VARIABLES[f][0]: xr.Variable((), getattr(e, f), _attrs(*ENV_VARIABLES[f][1:]))
-                for f in ENV_VARIABLES
-            }
-        )
-        out.append(("Environment", env, {str(k): {"_FillValue": None} for k in env.variables}))
 
-    if log.avoidance is not None:
-        out.append(_avoidance_dataset(log, log.avoidance))
-    if log.truth is not None:
-        out.append(_truth_dataset(log, log.truth))
+def _environment_dataset(e: Environment) -> _Group:
+    """The ``Environment`` group: scalar water properties and the sonar frequency."""
+    import xarray as xr
 
-    p = log.provenance
+    env = xr.Dataset(
+        {
+            ENV_VARIABLES[f][0]: xr.Variable((), getattr(e, f), _attrs(*ENV_VARIABLES[f][1:]))
+            for f in ENV_VARIABLES
+        }
+    )
+    return "Environment", env, {str(k): {"_FillValue": None} for k in env.variables}
+
+
+def _provenance_dataset(p: Provenance) -> _Group:
+    """The ``Provenance`` group: version, source, seed, configuration and notes."""
+    import xarray as xr
+
     prov = xr.Dataset(
         {
             "configuration": xr.Variable(
@@ -388,11 +432,10 @@ def _datasets(
             np.array(p.notes, dtype=object),
             _attrs(None, "notes (e.g. faults found on import)"),
         )
-    out.append(("Provenance", prov, {}))
-    return out
+    return "Provenance", prov, {}
 
 
-def _avoidance_dataset(log: RunLog, av: Avoidance) -> tuple[str, Any, dict[str, dict[str, Any]]]:
+def _avoidance_dataset(log: RunLog, av: Avoidance) -> _Group:
     import xarray as xr
 
     n_act = len(av.action_names)
@@ -467,7 +510,7 @@ def _avoidance_dataset(log: RunLog, av: Avoidance) -> tuple[str, Any, dict[str, 
     return "Avoidance", ds, enc
 
 
-def _truth_dataset(log: RunLog, tr: Truth) -> tuple[str, Any, dict[str, dict[str, Any]]]:
+def _truth_dataset(log: RunLog, tr: Truth) -> _Group:
     import xarray as xr
 
     ds = xr.Dataset(
