@@ -18,7 +18,7 @@ from fewbeam.io._bag_export import (
     export_bag,
     sonar_to_body,
 )
-from fewbeam.io._bag_import import CODE_DTYPES, BagReadError, decode_odometry, import_bag
+from fewbeam.io._bag_import import BagReadError, decode_odometry, import_bag
 from fewbeam.io._files import (
     atomic_path,
     default_file_mode,
@@ -34,6 +34,7 @@ from fewbeam.io._netcdf import (
     read_run_log,
     write_run_log,
 )
+from fewbeam.io._rosmsgs import CODE_DTYPES
 from fewbeam.io._runlog import (
     Avoidance,
     Environment,

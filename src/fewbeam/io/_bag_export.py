@@ -19,7 +19,7 @@ import numpy as np
 import numpy.typing as npt
 
 from fewbeam.errors import FileFormatError, InputError
-from fewbeam.io._rosmsgs import DECISION_TYPE, IMAGE_TYPE, ODOM_TYPE, typestore
+from fewbeam.io._rosmsgs import DECISION_TYPE, DTYPE_CODES, IMAGE_TYPE, ODOM_TYPE, typestore
 from fewbeam.io._runlog import RunLog
 from fewbeam.rotation import quaternion_from_euler_zyx
 
@@ -38,20 +38,6 @@ DEFAULT_ODOM_TOPIC = "/fewbeam/nav/odom"
 DEFAULT_DECISION_TOPIC = "/fewbeam/avoidance/decision"
 #: Key of the rosbag2 ``custom_data`` entry holding what the messages cannot carry.
 CUSTOM_DATA_KEY = "fewbeam.run_log"
-
-#: numpy dtype -> SonarImageData dtype code.
-DTYPE_CODES: dict[np.dtype[Any], int] = {
-    np.dtype(np.uint8): 0,
-    np.dtype(np.int8): 1,
-    np.dtype(np.uint16): 2,
-    np.dtype(np.int16): 3,
-    np.dtype(np.uint32): 4,
-    np.dtype(np.int32): 5,
-    np.dtype(np.uint64): 6,
-    np.dtype(np.int64): 7,
-    np.dtype(np.float32): 8,
-    np.dtype(np.float64): 9,
-}
 
 #: Pose / twist covariance diagonal indices, in the order x, y, z, rot x, rot y, rot z.
 COV_DIAG = (0, 7, 14, 21, 28, 35)

@@ -23,7 +23,7 @@ from fewbeam.errors import FewbeamError, FileFormatError, InputError
 from fewbeam.io._bag_export import COV_DIAG, CUSTOM_DATA_KEY, sonar_to_body
 from fewbeam.io._geometry_from_bag import geometry_from_directions, match_geometry
 from fewbeam.io._mcap_scan import McapChannel, McapMessage, McapScanError, McapSchema, scan_mcap
-from fewbeam.io._rosmsgs import DECISION_TYPE, IMAGE_TYPE, ODOM_TYPE, typestore
+from fewbeam.io._rosmsgs import CODE_DTYPES, DECISION_TYPE, IMAGE_TYPE, ODOM_TYPE, typestore
 from fewbeam.io._runlog import (
     NAV_FIELDS,
     NO_ACTION,
@@ -37,26 +37,13 @@ from fewbeam.io._runlog import (
 from fewbeam.rotation import euler_zyx_from_matrix, matrix_from_quaternion
 from fewbeam.sonar import Beam, SonarGeometry
 
-__all__ = ["CODE_DTYPES", "BagReadError", "decode_odometry", "import_bag"]
+__all__ = ["BagReadError", "decode_odometry", "import_bag"]
 
 #: The navigation fields an Odometry message carries (all but the altitude), in the order
 #: of :data:`~fewbeam.io._runlog.NAV_FIELDS` and of ``decode_odometry``'s values.
 _ODOMETRY_FIELDS = tuple(f for f in NAV_FIELDS if f != "altitude_m")
 
 Layout = Literal["range-major", "beam-major"]
-
-CODE_DTYPES = {
-    0: np.uint8,
-    1: np.int8,
-    2: np.uint16,
-    3: np.int16,
-    4: np.uint32,
-    5: np.int32,
-    6: np.uint64,
-    7: np.int64,
-    8: np.float32,
-    9: np.float64,
-}
 
 
 class BagReadError(FileFormatError):

@@ -12,9 +12,13 @@ from __future__ import annotations
 from functools import cache
 from typing import Any
 
+import numpy as np
+
 __all__ = [
+    "CODE_DTYPES",
     "DECISION_MSG",
     "DECISION_TYPE",
+    "DTYPE_CODES",
     "IMAGE_TYPE",
     "MSG_DEFINITIONS",
     "ODOM_TYPE",
@@ -38,6 +42,23 @@ float32 sound_speed
 float32[] tx_beamwidths
 float32[] rx_beamwidths
 """
+
+#: SonarImageData dtype code (its ``DTYPE_*`` constants) -> numpy scalar type.
+CODE_DTYPES: dict[int, type[np.generic]] = {
+    0: np.uint8,
+    1: np.int8,
+    2: np.uint16,
+    3: np.int16,
+    4: np.uint32,
+    5: np.int32,
+    6: np.uint64,
+    7: np.int64,
+    8: np.float32,
+    9: np.float64,
+}
+
+#: numpy dtype -> SonarImageData dtype code, the inverse of :data:`CODE_DTYPES`.
+DTYPE_CODES: dict[np.dtype[Any], int] = {np.dtype(t): c for c, t in CODE_DTYPES.items()}
 
 SONAR_IMAGE_DATA_MSG = """\
 bool    is_bigendian
