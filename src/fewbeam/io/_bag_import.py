@@ -94,6 +94,38 @@ class _Collected:
 
 
 # ------------------------------------------------------------------------------ sources
+@dataclass
+class _Source:
+    """An open bag: its connections, a reader of chosen connections' messages, custom data.
+
+    ``messages(ids)`` yields ``(connection id, record stamp ns, raw CDR)`` in storage order;
+    ``scan_fault`` is where a damaged MCAP file read by the scanner stopped.
+    """
+
+    conns: list[_Conn]
+    messages: Callable[[list[int]], Iterator[tuple[int, int, bytes]]]
+    custom: dict[str, Any]
+    scan_fault: McapScanError | None = None
+    reader: Any = None
+
+    def close(self) -> None:
+        if self.reader is not None:
+            self.reader.close()
+
+
+def _open_source(src: Path) -> _Source:
+    """The bag through rosbags, else (a damaged MCAP file) through the tolerant scanner."""
+    try:
+        return _rosbags_source(src)
+    except Exception as exc:  # rosbags raises ReaderError, OSError, sqlite/apsw errors, ...
+        mcaps = [f for f in _storage_files(src) if f.suffix == ".mcap"]
+        if not mcaps:
+            raise FileFormatError(
+                f"cannot open the bag: {exc}", path=str(src), position="open"
+            ) from None
+        return _scan_source(mcaps[0], src)
+
+
 def _storage_files(path: Path) -> list[Path]:
     if path.is_dir():
         return sorted([*path.glob("*.mcap"), *path.glob("*.db3")])
@@ -114,11 +146,7 @@ def _custom_from_yaml(path: Path) -> dict[str, Any]:
         return {}
 
 
-def _rosbags_source(
-    path: Path,
-) -> tuple[
-    list[_Conn], Callable[[list[int]], Iterator[tuple[int, int, bytes]]], dict[str, Any], Any
-]:
+def _rosbags_source(path: Path) -> _Source:
     from rosbags.rosbag2 import Reader
 
     reader = Reader(path)
@@ -139,12 +167,10 @@ def _rosbags_source(
         for conn, ns, raw in reader.messages(connections=wanted):
             yield conn.id, ns, bytes(raw)
 
-    return conns, messages, custom_data, reader
+    return _Source(conns, messages, custom_data, reader=reader)
 
 
-def _scan_source(
-    mcap: Path, bag: Path
-) -> tuple[list[_Conn], list[McapMessage], McapScanError | None, dict[str, Any]]:
+def _scan_source(mcap: Path, bag: Path) -> _Source:
     schemas: dict[int, McapSchema] = {}
     channels: dict[int, McapChannel] = {}
     msgs: list[McapMessage] = []
@@ -163,7 +189,12 @@ def _scan_source(
         _Conn(c.id, c.topic, schemas[c.schema_id].name if c.schema_id in schemas else "")
         for c in channels.values()
     ]
-    return conns, msgs, fault, _custom_from_yaml(bag)
+
+    def messages(selected: list[int]) -> Iterator[tuple[int, int, bytes]]:
+        wanted = set(selected)
+        return ((m.channel_id, m.log_time_ns, m.data) for m in msgs if m.channel_id in wanted)
+
+    return _Source(conns, messages, _custom_from_yaml(bag), scan_fault=fault)
 
 
 # ------------------------------------------------------------------------------ topics
@@ -200,7 +231,62 @@ def _choose(
     return [c.id for c in conns if c.topic == topics[0]]
 
 
+def _topic_kinds(
+    conns: list[_Conn],
+    src: Path,
+    image_topic: str | None,
+    odom_topic: str | None,
+    decision_topic: str | None,
+) -> dict[int, str]:
+    """Message type of each connection to read: the image, odometry and decision topics."""
+    img_ids = _choose(conns, IMAGE_TYPE, image_topic, "image", src, required=True)
+    odom_ids = _choose(conns, ODOM_TYPE, odom_topic, "odom", src, required=False)
+    dec_ids = _choose(conns, DECISION_TYPE, decision_topic, "decision", src, required=False)
+    return (
+        {i: IMAGE_TYPE for i in img_ids}
+        | {i: ODOM_TYPE for i in odom_ids}
+        | {i: DECISION_TYPE for i in dec_ids}
+    )
+
+
 # ----------------------------------------------------------------------------- decoding
+def _collect(
+    source: _Source, kinds: dict[int, str], store: Any, layout: Layout, odom_convention: str
+) -> tuple[_Collected, _Fault | None]:
+    """Decode the chosen connections' messages in storage order, up to the first fault."""
+    col = _Collected()
+    fault: _Fault | None = None
+    index, last_ns = 0, None
+    try:
+        for cid, ns, raw in source.messages(list(kinds)):
+            try:
+                msg = store.deserialize_cdr(raw, kinds[cid])
+                _add_message(col, msg, kinds[cid], ns, layout, odom_convention)
+            except Exception as exc:
+                fault = _Fault(index, last_ns, f"message cannot be decoded: {exc}")
+                break
+            index, last_ns = index + 1, ns
+    except Exception as exc:  # storage fault while iterating (corrupt page, ...)
+        fault = _Fault(index, last_ns, f"storage error: {exc}")
+    if fault is None and source.scan_fault is not None:
+        fault = _Fault(index, last_ns, f"file cut short or damaged: {source.scan_fault}")
+    return col, fault
+
+
+def _add_message(
+    col: _Collected, msg: Any, kind: str, ns: int, layout: Layout, odom_convention: str
+) -> None:
+    """File one decoded message in ``col`` under its header stamp (``ns`` if that is 0)."""
+    stamp = _stamp_ns(msg, ns)
+    if kind == IMAGE_TYPE:
+        _decode_image(msg, col, layout)
+        col.ping_ns.append(stamp)
+    elif kind == ODOM_TYPE:
+        col.nav.append((stamp, decode_odometry(msg, odom_convention)))
+    else:
+        col.decisions.append((stamp, msg))
+
+
 def _decode_image(msg: Any, col: _Collected, layout: Layout) -> None:
     dirs = np.array([[v.x, v.y, v.z] for v in msg.beam_directions], dtype=np.float64)
     ranges = np.asarray(msg.ranges, dtype=np.float64)
@@ -368,63 +454,14 @@ def import_bag(
     if not src.exists():
         raise FileFormatError("no such bag", path=str(src))
     store = typestore()
-
-    fault: _Fault | None = None
-    reader: Any = None
-    scanned: list[McapMessage] | None = None
-    scan_fault: McapScanError | None = None
+    source = _open_source(src)
     try:
-        conns, messages, custom, reader = _rosbags_source(src)
-    except Exception as exc:  # rosbags raises ReaderError, OSError, sqlite/apsw errors, ...
-        mcaps = [f for f in _storage_files(src) if f.suffix == ".mcap"]
-        if not mcaps:
-            raise FileFormatError(
-                f"cannot open the bag: {exc}", path=str(src), position="open"
-            ) from None
-        conns, scanned, scan_fault, custom = _scan_source(mcaps[0], src)
-
-    try:
-        img_ids = _choose(conns, IMAGE_TYPE, image_topic, "image", src, required=True)
-        odom_ids = _choose(conns, ODOM_TYPE, odom_topic, "odom", src, required=False)
-        dec_ids = _choose(conns, DECISION_TYPE, decision_topic, "decision", src, required=False)
-        kinds = (
-            {i: IMAGE_TYPE for i in img_ids}
-            | {i: ODOM_TYPE for i in odom_ids}
-            | {i: DECISION_TYPE for i in dec_ids}
-        )
-        col = _Collected()
-        if scanned is not None:
-            stream: Iterator[tuple[int, int, bytes]] = (
-                (m.channel_id, m.log_time_ns, m.data) for m in scanned if m.channel_id in kinds
-            )
-        else:
-            stream = messages(list(kinds))
-        index, last_ns = 0, None
-        try:
-            for cid, ns, raw in stream:
-                try:
-                    msg = store.deserialize_cdr(raw, kinds[cid])
-                    stamp = _stamp_ns(msg, ns)
-                    if kinds[cid] == IMAGE_TYPE:
-                        _decode_image(msg, col, layout)
-                        col.ping_ns.append(stamp)
-                    elif kinds[cid] == ODOM_TYPE:
-                        col.nav.append((stamp, decode_odometry(msg, odom_convention)))
-                    else:
-                        col.decisions.append((stamp, msg))
-                except Exception as exc:
-                    fault = _Fault(index, last_ns, f"message cannot be decoded: {exc}")
-                    break
-                index, last_ns = index + 1, ns
-        except Exception as exc:  # storage fault while iterating (corrupt page, ...)
-            fault = _Fault(index, last_ns, f"storage error: {exc}")
-        if fault is None and scan_fault is not None:
-            fault = _Fault(index, last_ns, f"file cut short or damaged: {scan_fault}")
+        kinds = _topic_kinds(source.conns, src, image_topic, odom_topic, decision_topic)
+        col, fault = _collect(source, kinds, store, layout, odom_convention)
     finally:
-        if reader is not None:
-            reader.close()
+        source.close()
 
-    fb = _fewbeam_custom(custom)
+    fb = _fewbeam_custom(source.custom)
     try:
         log = _assemble(col, fb, src, geometry, direction_tol_rad, provenance, time_offset_ns)
     except FileFormatError as exc:
@@ -497,71 +534,19 @@ def _assemble(
     provenance: Provenance | None,
     offset_ns: int | str,
 ) -> RunLog:
+    """The run from the collected messages and the bag's fewbeam custom data ``fb``."""
     if not col.images:
         raise FileFormatError("the bag holds no readable sonar image", path=str(src))
-    assert col.dirs_sonar is not None
-    assert col.ranges is not None
-    dirs_body = sonar_to_body(col.dirs_sonar)
-    notes: list[str] = []
-    order: npt.NDArray[np.int64] | None = None
-    if geometry is not None:
-        order = match_geometry(geometry, dirs_body, col.ranges, tol, src)
-        geom = geometry
-    else:
-        stored = _stored_geometry(fb)
-        if stored is not None:
-            try:
-                order = match_geometry(stored, dirs_body, col.ranges, tol, src)
-                geom = stored
-            except FileFormatError:
-                stored = None
-        if stored is None:
-            geom, note = geometry_from_directions(dirs_body, col.ranges, col.rx, col.tx, src)
-            notes.extend(note)
-    stack = np.stack(col.images)  # (n_pings, n_beams_bag, n_bins)
-    if order is not None:
-        stack = stack[:, order, :]
+    geom, order, notes = _bag_geometry(col, fb, src, geometry, tol)
     stamps = [*col.ping_ns, *(n for n, _ in col.nav), *(n for n, _ in col.decisions)]
     first_ns = min(stamps)
     off = first_ns if offset_ns == "first" else int(offset_ns)
-    t_ping = np.array(col.ping_ns, dtype=np.int64) - off
-    sort = np.argsort(t_ping, kind="stable")
-    stack, t_ping = stack[sort], t_ping[sort]
-    level = counts = None
-    if stack.dtype.kind == "f":
-        level = stack.astype(np.float64)
-    else:
-        conv = _section(fb, "counts")
-        counts = RawCounts(stack, **{k: float(v) for k, v in conv.items()})
-
-    nav_sorted = sorted(col.nav, key=lambda x: x[0])
-    nav_t = (np.array([n for n, _ in nav_sorted], dtype=np.int64) - off) / 1e9
-    n_fields = len(_ODOMETRY_FIELDS)
-    cols = np.array([v for _, v in nav_sorted], dtype=np.float64).reshape(len(nav_sorted), n_fields)
-    navigation = Navigation(nav_t, **{n: cols[:, k] for k, n in enumerate(_ODOMETRY_FIELDS)})
-
+    t_ping, level, counts = _pings(col, order, fb, off)
+    navigation = _navigation(col, off)
     avoidance = _avoidance(col, t_ping, fb, geom, off) if col.decisions else None
-    env = None
-    envd = fb.get("environment")
-    if isinstance(envd, dict):
-        env = Environment(**{k: (math.nan if v is None else float(v)) for k, v in envd.items()})
-    elif not (math.isnan(col.frequency_hz) and math.isnan(col.sound_speed_mps)):
-        env = Environment(sound_speed_mps=col.sound_speed_mps, frequency_hz=col.frequency_hz)
-
+    environment = _environment(col, fb)
     if provenance is None:
-        pd = fb.get("provenance")
-        if isinstance(pd, dict):
-            provenance = Provenance(
-                pd["fewbeam_version"],
-                pd["source"],
-                pd["created_utc"],
-                pd["configuration_json"],
-                pd["seed"],
-                tuple(pd["notes"]),
-            )
-        else:
-            created = datetime.fromtimestamp(first_ns / 1e9, tz=UTC).isoformat()
-            provenance = Provenance("", str(src), created)
+        provenance = _default_provenance(fb, src, first_ns)
     provenance = replace(provenance, notes=(*provenance.notes, *notes))
     return RunLog(
         geom,
@@ -570,9 +555,85 @@ def _assemble(
         provenance,
         level_db=level,
         counts=counts,
-        environment=env,
+        environment=environment,
         avoidance=avoidance,
     )
+
+
+def _bag_geometry(
+    col: _Collected,
+    fb: dict[str, Any],
+    src: Path,
+    geometry: SonarGeometry | None,
+    tol: float,
+) -> tuple[SonarGeometry, npt.NDArray[np.int64] | None, list[str]]:
+    """The run's geometry, the bag row of each of its beams (``None``: as in the bag), notes.
+
+    ``geometry`` when given (it must match), else the one fewbeam stored in the bag when it
+    matches, else one built from the beam directions.
+    """
+    assert col.dirs_sonar is not None
+    assert col.ranges is not None
+    dirs_body = sonar_to_body(col.dirs_sonar)
+    if geometry is not None:
+        return geometry, match_geometry(geometry, dirs_body, col.ranges, tol, src), []
+    stored = _stored_geometry(fb)
+    if stored is not None:
+        with contextlib.suppress(FileFormatError):
+            return stored, match_geometry(stored, dirs_body, col.ranges, tol, src), []
+    geom, notes = geometry_from_directions(dirs_body, col.ranges, col.rx, col.tx, src)
+    return geom, None, notes
+
+
+def _pings(
+    col: _Collected, order: npt.NDArray[np.int64] | None, fb: dict[str, Any], off: int
+) -> tuple[npt.NDArray[np.int64], npt.NDArray[np.float64] | None, RawCounts | None]:
+    """Ping stamps (ns after ``off``) in time order, and the images as levels or counts."""
+    stack = np.stack(col.images)  # (n_pings, n_beams_bag, n_bins)
+    if order is not None:
+        stack = stack[:, order, :]
+    t_ping = np.array(col.ping_ns, dtype=np.int64) - off
+    sort = np.argsort(t_ping, kind="stable")
+    stack, t_ping = stack[sort], t_ping[sort]
+    if stack.dtype.kind == "f":
+        return t_ping, stack.astype(np.float64), None
+    conv = _section(fb, "counts")
+    return t_ping, None, RawCounts(stack, **{k: float(v) for k, v in conv.items()})
+
+
+def _navigation(col: _Collected, off: int) -> Navigation:
+    """The odometry in time order, times in seconds after ``off`` ns."""
+    nav_sorted = sorted(col.nav, key=lambda x: x[0])
+    nav_t = (np.array([n for n, _ in nav_sorted], dtype=np.int64) - off) / 1e9
+    n_fields = len(_ODOMETRY_FIELDS)
+    cols = np.array([v for _, v in nav_sorted], dtype=np.float64).reshape(len(nav_sorted), n_fields)
+    return Navigation(nav_t, **{n: cols[:, k] for k, n in enumerate(_ODOMETRY_FIELDS)})
+
+
+def _environment(col: _Collected, fb: dict[str, Any]) -> Environment | None:
+    """The environment fewbeam stored, else the images' sound speed and frequency if any."""
+    envd = fb.get("environment")
+    if isinstance(envd, dict):
+        return Environment(**{k: (math.nan if v is None else float(v)) for k, v in envd.items()})
+    if math.isnan(col.frequency_hz) and math.isnan(col.sound_speed_mps):
+        return None
+    return Environment(sound_speed_mps=col.sound_speed_mps, frequency_hz=col.frequency_hz)
+
+
+def _default_provenance(fb: dict[str, Any], src: Path, first_ns: int) -> Provenance:
+    """The provenance fewbeam stored, else a new one: source ``src``, created at the first stamp."""
+    pd = fb.get("provenance")
+    if isinstance(pd, dict):
+        return Provenance(
+            pd["fewbeam_version"],
+            pd["source"],
+            pd["created_utc"],
+            pd["configuration_json"],
+            pd["seed"],
+            tuple(pd["notes"]),
+        )
+    created = datetime.fromtimestamp(first_ns / 1e9, tz=UTC).isoformat()
+    return Provenance("", str(src), created)
 
 
 def _avoidance(
