@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 from pathlib import Path
+from typing import Literal
 
 import numpy as np
 import numpy.typing as npt
@@ -119,6 +121,123 @@ def _names(prefix: str, angles: npt.NDArray[np.float64], centre: int | None) -> 
     return [f"{prefix}{int(np.where(order == i)[0][0]):0{digits}d}" for i in range(len(angles))]
 
 
+@dataclass(frozen=True)
+class _FanMembership:
+    """Which beams of a bag lie in the horizontal (H) and vertical (V) fans."""
+
+    #: Per beam: in the horizontal plane (elevation 0), in the vertical plane (azimuth 0).
+    in_h: npt.NDArray[np.bool_]
+    in_v: npt.NDArray[np.bool_]
+    #: Whether there is an H fan (always, unless every beam is in the V fan only), a V fan.
+    has_h: bool
+    has_v: bool
+    #: The beam on both axes (the centre of a cross), if any.
+    centre: int | None
+
+    @property
+    def h_idx(self) -> npt.NDArray[np.intp]:
+        return np.where(self.in_h if self.has_h else np.zeros_like(self.in_h))[0]
+
+    @property
+    def v_idx(self) -> npt.NDArray[np.intp]:
+        return np.where(self.in_v if self.has_v else np.zeros_like(self.in_v))[0]
+
+    def of_beam(self, i: int) -> tuple[Literal["H", "V"], ...]:
+        """The fans of beam ``i``: both for the centre of a cross, else its own."""
+        if i == self.centre and self.has_v and self.has_h:
+            return ("H", "V")
+        return ("H",) if self.in_h[i] and self.has_h else ("V",)
+
+
+def _fan_membership(
+    az: npt.NDArray[np.float64], el: npt.NDArray[np.float64], src: Path
+) -> _FanMembership:
+    """Fans of the beams at azimuths ``az`` and elevations ``el`` (rad).
+
+    Raises
+    ------
+    FileFormatError
+        A beam in neither plane.
+    """
+    in_h = np.abs(el) <= PLANE_TOL_RAD
+    in_v = np.abs(az) <= PLANE_TOL_RAD
+    neither = np.where(~in_h & ~in_v)[0]
+    if neither.size:
+        raise FileFormatError(
+            f"beam {int(neither[0])} (azimuth {math.degrees(az[neither[0]]):.3g} deg, elevation "
+            f"{math.degrees(el[neither[0]]):.3g} deg) lies in neither the horizontal nor the "
+            "vertical plane; pass geometry= to import_bag",
+            path=str(src),
+        )
+    has_v = bool((in_v & ~in_h).any())
+    has_h = bool((in_h & ~in_v).any()) or not has_v
+    both = np.where(in_h & in_v)[0]
+    return _FanMembership(in_h, in_v, has_h, has_v, int(both[0]) if both.size else None)
+
+
+def _beam_names(
+    az: npt.NDArray[np.float64], el: npt.NDArray[np.float64], fans: _FanMembership
+) -> list[str]:
+    """``C`` for a centre beam, ``H...`` / ``V...`` for the others (see :func:`_names`)."""
+    names = [""] * az.shape[0]
+    h_idx, v_idx, centre = fans.h_idx, fans.v_idx, fans.centre
+    if h_idx.size:
+        h_centre = None if centre is None else int(np.where(h_idx == centre)[0][0])
+        for i, nm in zip(h_idx, _names("H", az[h_idx], h_centre), strict=True):
+            names[i] = nm
+    if v_idx.size:
+        v_centre = (
+            None if centre is None or not fans.has_v else int(np.where(v_idx == centre)[0][0])
+        )
+        for i, nm in zip(v_idx, _names("V", el[v_idx], v_centre), strict=True):
+            if not names[i]:
+                names[i] = nm
+    if centre is not None:
+        names[centre] = "C"
+    return names
+
+
+def _in_fan_widths(
+    angles: npt.NDArray[np.float64], idx: npt.NDArray[np.intp]
+) -> npt.NDArray[np.float64]:
+    """Widths of the beams ``idx`` of one fan from their ``angles``; NaN for the others."""
+    widths = np.full(angles.shape[0], math.nan)
+    if idx.size:
+        order = idx[np.argsort(angles[idx])]
+        widths[order] = fan_widths_from_centres(angles[order])
+    return widths
+
+
+def _beam_widths(
+    az: npt.NDArray[np.float64],
+    el: npt.NDArray[np.float64],
+    fans: _FanMembership,
+    rx_widths_rad: npt.NDArray[np.float64] | None,
+    tx_widths_rad: npt.NDArray[np.float64] | None,
+    src: Path,
+) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
+    """Azimuth and elevation widths: in-fan from the centres, across the fan reported or equal.
+
+    Raises
+    ------
+    FileFormatError
+        A single beam without reported widths.
+    """
+    waz = _in_fan_widths(az, fans.h_idx)
+    wel = _in_fan_widths(el, fans.v_idx)
+    if rx_widths_rad is not None:
+        waz = np.where(np.isnan(waz), rx_widths_rad, waz)
+    if tx_widths_rad is not None:
+        wel = np.where(np.isnan(wel), tx_widths_rad, wel)
+    waz = np.where(np.isnan(waz), wel, waz)
+    wel = np.where(np.isnan(wel), waz, wel)
+    if np.isnan(waz).any():
+        raise FileFormatError(
+            "a single beam without reported beam widths; pass geometry=", path=str(src)
+        )
+    return waz, wel
+
+
 def geometry_from_directions(
     dirs_body: npt.NDArray[np.float64],
     ranges_m: npt.NDArray[np.float64],
@@ -144,64 +263,11 @@ def geometry_from_directions(
     unit = dirs_body / np.linalg.norm(dirs_body, axis=1, keepdims=True)
     az = np.arctan2(unit[:, 1], unit[:, 0])
     el = np.arcsin(np.clip(-unit[:, 2], -1.0, 1.0))
-    in_h = np.abs(el) <= PLANE_TOL_RAD
-    in_v = np.abs(az) <= PLANE_TOL_RAD
-    neither = np.where(~in_h & ~in_v)[0]
-    if neither.size:
-        raise FileFormatError(
-            f"beam {int(neither[0])} (azimuth {math.degrees(az[neither[0]]):.3g} deg, elevation "
-            f"{math.degrees(el[neither[0]]):.3g} deg) lies in neither the horizontal nor the "
-            "vertical plane; pass geometry= to import_bag",
-            path=str(src),
-        )
-    has_v = bool((in_v & ~in_h).any())
-    has_h = bool((in_h & ~in_v).any()) or not has_v
-    both = np.where(in_h & in_v)[0]
-    centre = int(both[0]) if both.size else None
-    h_idx = np.where(in_h if has_h else np.zeros_like(in_h))[0]
-    v_idx = np.where(in_v if has_v else np.zeros_like(in_v))[0]
-    n = unit.shape[0]
-    waz = np.full(n, math.nan)
-    wel = np.full(n, math.nan)
-    names = [""] * n
-    if h_idx.size:
-        order = h_idx[np.argsort(az[h_idx])]
-        waz[order] = fan_widths_from_centres(az[order])
-        for i, nm in zip(
-            h_idx,
-            _names(
-                "H", az[h_idx], None if centre is None else int(np.where(h_idx == centre)[0][0])
-            ),
-            strict=True,
-        ):
-            names[i] = nm
-    if v_idx.size:
-        order = v_idx[np.argsort(el[v_idx])]
-        wel[order] = fan_widths_from_centres(el[order])
-        for i, nm in zip(
-            v_idx,
-            _names(
-                "V",
-                el[v_idx],
-                None if centre is None or not has_v else int(np.where(v_idx == centre)[0][0]),
-            ),
-            strict=True,
-        ):
-            if not names[i]:
-                names[i] = nm
-    if centre is not None:
-        names[centre] = "C"
-    if rx_widths_rad is not None:
-        waz = np.where(np.isnan(waz), rx_widths_rad, waz)
-    if tx_widths_rad is not None:
-        wel = np.where(np.isnan(wel), tx_widths_rad, wel)
-    waz = np.where(np.isnan(waz), wel, waz)
-    wel = np.where(np.isnan(wel), waz, wel)
-    if np.isnan(waz).any():
-        raise FileFormatError(
-            "a single beam without reported beam widths; pass geometry=", path=str(src)
-        )
+    fans = _fan_membership(az, el, src)
+    names = _beam_names(az, el, fans)
+    waz, wel = _beam_widths(az, el, fans, rx_widths_rad, tx_widths_rad, src)
     n_bins, max_range, off = _bins(ranges_m, src)
+    n = unit.shape[0]
     notes = [f"geometry built from the bag's beam directions ({n} beams)"]
     if off > 1e-3 * max_range / n_bins:
         notes.append(f"bin centres differ by up to {off:.4g} m from equal bins from 0 m")
@@ -209,13 +275,11 @@ def geometry_from_directions(
         beams = tuple(
             Beam(
                 names[i],
-                float(az[i]) if in_h[i] else 0.0,
-                float(el[i]) if in_v[i] else 0.0,
+                float(az[i]) if fans.in_h[i] else 0.0,
+                float(el[i]) if fans.in_v[i] else 0.0,
                 float(waz[i]),
                 float(wel[i]),
-                ("H", "V")
-                if (i == centre and has_v and has_h)
-                else (("H",) if in_h[i] and has_h else ("V",)),
+                fans.of_beam(i),
             )
             for i in range(n)
         )
