@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-from fewbeam.bench import BenchmarkCheckError, BenchReport, format_table, run_benchmarks
+from fewbeam.bench import BenchmarkCheckError, BenchReport, check, format_table, run_benchmarks
 
 KEYS = {
     "mode",
@@ -93,7 +93,5 @@ def test_the_table_names_every_section(tiny: tuple[BenchReport, Path]) -> None:
 
 
 def test_a_failed_check_raises() -> None:
-    from fewbeam._bench_cases import check
-
     with pytest.raises(BenchmarkCheckError, match="benchmark check failed: the answer"):
         check(False, "the answer")

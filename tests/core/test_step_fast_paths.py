@@ -2,9 +2,9 @@
 
 ``Avoider.step`` calls its parts with ``check=False`` (its own state is valid by
 construction) and screens a clean ping without per-sample masks. These tests compare it
-ping by ping with the pipeline rebuilt from the public, checked calls (the benchmark's
-``_Parts``, which times those calls), so that a fast path can never drift from the
-documented behaviour.
+ping by ping with the pipeline rebuilt from the public, checked calls
+(``fewbeam.bench.AvoiderParts``, which the benchmark times), so that a fast path can never
+drift from the documented behaviour.
 """
 
 from __future__ import annotations
@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from fewbeam import Avoider, AvoiderConfig, Ping, SonarGeometry
-from fewbeam._bench_cases import WAYPOINT, StepSequence, _Parts
+from fewbeam.bench import WAYPOINT, AvoiderParts, StepSequence
 from fewbeam.map import PolarMap
 from fewbeam.measurement import BackgroundEstimator, MeasurementModel, log_likelihood_ratio
 from fewbeam.measurement._likelihood import llr_values
@@ -39,7 +39,7 @@ def test_step_matches_the_checked_parts(representation: str, holes: bool) -> Non
     # The bench's pipeline screens nothing: boat-noise rejection (a screening) is off.
     cfg = AvoiderConfig(representation=representation, boat_noise_rejection=False)  # type: ignore[arg-type]
     seq = StepSequence.make(G, 260, seed=3)
-    av, parts = Avoider(G, cfg), _Parts(G, cfg)
+    av, parts = Avoider(G, cfg), AvoiderParts(G, cfg)
     rng = np.random.default_rng(4)
     takeovers = 0
     for i, (nav, clean) in enumerate(zip(seq.navs, seq.pings(), strict=True)):

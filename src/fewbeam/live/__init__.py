@@ -4,11 +4,19 @@ Sources turn a sonar's pings and a vehicle's navigation into time-stamped events
 (:class:`Source`); the loop runs the avoider on them with deadlines and a safe command;
 sinks publish its decisions, set-points and health (:class:`Sink`). Every ping and
 decision is appended to a run log that ``fewbeam replay`` reads unchanged. See
-``docs/live.md``.
+``docs/live.md``. The ROS 2 transport's pieces (they need cyclonedds) are in
+:mod:`fewbeam.live.ros2`.
 """
 
 from fewbeam.live._command import live_command, run_directory
-from fewbeam.live._config import LiveConfig, build_live_geometry, load_live_config
+from fewbeam.live._config import (
+    LiveConfig,
+    Ros2SinkConfig,
+    Ros2SonarConfig,
+    build_live_geometry,
+    live_config_from_dict,
+    load_live_config,
+)
 from fewbeam.live._loop import LiveSummary, live_avoider_config, run_live
 from fewbeam.live._types import (
     Event,
@@ -32,11 +40,14 @@ __all__ = [
     "LiveSummary",
     "NavIn",
     "PingIn",
+    "Ros2SinkConfig",
+    "Ros2SonarConfig",
     "Sink",
     "Source",
     "build_live_geometry",
     "live_avoider_config",
     "live_command",
+    "live_config_from_dict",
     "load_live_config",
     "run_directory",
     "run_live",

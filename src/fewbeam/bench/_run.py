@@ -1,38 +1,10 @@
-"""``fewbeam bench``: will the avoider keep up on this computer? Real-time figures and growth.
-
-:func:`run_benchmarks` runs, with fixed seeds and warm-up, and returns a
-:class:`BenchReport` (printable as a table, :func:`format_table`; saved as JSON):
-
-- ``avoider_step_us``: the full :meth:`~fewbeam.Avoider.step` (propagate, update, choose)
-  of the prototype sonar with 2 × 2-D and 3-D maps, with the velocity changing every
-  ping: p50, p99 and max over at least 1,000 pings, and the real-time margin (ping
-  interval ÷ p99);
-- ``avoider_parts_us``: propagation, measurement update and decision, p50/p99 each;
-- ``simulate_ping_us``: one ping synthesised in the field-trial world;
-- ``closed_loop_realtime_factor``: simulated mission seconds per wall second for the
-  ``claytor`` scenario (a shortened run with ``quick``);
-- ``scaling``: the step for 219 / 438 / 876 bins and 9-, 33- and 128-beam fans, with the
-  growth exponent fitted against the number of cells;
-- ``import_s``: cold import of the onboard core (``import fewbeam``) and of the whole
-  toolkit, in fresh interpreters;
-- ``oracle_speedup``: each part against the simplest correct implementation;
-- ``machine``: CPU, cores, load, Python, numpy, scipy, BLAS.
-
-Every figure is measured only after its case checked its result against a reference
-(slow oracles, the avoider's decisions on a scripted approach, a ping's mean against its
-expected levels, a closed-loop run without collision); a failed check raises
-:class:`BenchmarkCheckError`. See ``docs/performance.md`` for how to read the table.
-Not part of the onboard core: it reads the clock, starts subprocesses and writes files.
-"""
+"""``fewbeam bench``'s run: the modes, the cases in order, the goals, the report's JSON."""
 
 from __future__ import annotations
 
-import json
+import dataclasses
 import math
 import os
-import platform
-import subprocess
-import sys
 import time
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
@@ -41,19 +13,13 @@ from typing import Any
 
 import numpy as np
 
-from fewbeam._bench_cases import (
-    BenchmarkCheckError,
-    bench_avoider,
-    check,
-    check_scripted_approach,
-    replace_duration,
-    stats_us,
-)
+from fewbeam.bench._avoider import bench_avoider, check_scripted_approach
+from fewbeam.bench._base import Progress, check, stats_us
+from fewbeam.bench._machine import bench_imports, machine_info
+from fewbeam.bench._report import BenchReport
 from fewbeam.sonar import SonarGeometry
 
-__all__ = ["BenchReport", "BenchmarkCheckError", "format_table", "run_benchmarks"]
-
-Progress = Callable[[str], None]
+__all__ = ["run_benchmarks"]
 
 #: Goals of issues 4 and 7 (this project's reference machine, one core): (name, key path,
 #: bound, kind). Issue 4 asks the default (2 x 2-D) step for a p50 of 0.5 ms; issue 7 sets
@@ -109,138 +75,6 @@ _MODES = {
 }
 
 
-@dataclass(frozen=True, eq=False)
-class BenchReport:
-    """The benchmark's results: ``results`` is the JSON document (plain values).
-
-    ``str(report)`` is the table of :func:`format_table`.
-    """
-
-    results: Mapping[str, Any]
-
-    def __str__(self) -> str:
-        return format_table(self)
-
-    def to_json(self) -> str:
-        """The results as indented JSON text."""
-        return json.dumps(self.results, indent=2, sort_keys=False)
-
-
-# ------------------------------------------------------------------------- machine
-def _cpu_model() -> str:
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.lower().startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or platform.machine()
-
-
-def _blas() -> Any:
-    try:
-        from threadpoolctl import threadpool_info  # type: ignore[import-not-found,unused-ignore]
-
-        return [
-            {k: v for k, v in d.items() if k in ("internal_api", "version", "num_threads")}
-            for d in threadpool_info()
-        ]
-    except ImportError:
-        pass
-    try:
-        cfg: Any = np.show_config(mode="dicts")  # type: ignore[call-arg,func-returns-value,unused-ignore]
-        deps: Any = cfg.get("Build Dependencies", {}) if isinstance(cfg, dict) else {}
-        return {k: deps.get(k, {}).get("name") for k in ("blas", "lapack")}
-    except TypeError:  # numpy < 1.25 has no mode argument
-        return "unknown (numpy.show_config prints it)"
-
-
-def machine_info() -> dict[str, Any]:
-    """CPU model, cores, load average, Python, numpy, scipy and BLAS of this machine."""
-    import scipy
-
-    try:
-        affinity = len(os.sched_getaffinity(0))
-    except AttributeError:
-        affinity = os.cpu_count() or 1
-    load = os.getloadavg() if hasattr(os, "getloadavg") else (math.nan,) * 3
-    return {
-        "cpu_model": _cpu_model(),
-        "logical_cores": os.cpu_count(),
-        "usable_cores": affinity,
-        "load_average_1_5_15": [round(x, 2) for x in load],
-        "platform": platform.platform(),
-        "python": platform.python_version(),
-        "numpy": np.__version__,
-        "scipy": scipy.__version__,
-        "blas": _blas(),
-    }
-
-
-# ------------------------------------------------------------------------- imports
-def _import_time_s(statement: str, repeats: int) -> dict[str, float]:
-    """Wall time of ``python -c statement`` minus that of ``python -c pass`` (min of repeats)."""
-
-    def run(code: str) -> float:
-        t0 = time.perf_counter()
-        subprocess.run([sys.executable, "-c", code], check=True, capture_output=True)
-        return time.perf_counter() - t0
-
-    base = min(run("pass") for _ in range(repeats))
-    times = [run(statement) for _ in range(repeats)]
-    return {"first_s": times[0] - base, "min_s": min(times) - base, "interpreter_s": base}
-
-
-_CORE_CHECK = (
-    "import sys, fewbeam; "
-    "bad = sorted(m for m in sys.modules if m.split('.')[0] in "
-    "('xarray', 'netCDF4', 'matplotlib', 'dask', 'pyarrow', 'rosbags', 'pydantic', 'typer')); "
-    "print(','.join(bad))"
-)
-_ALL = (
-    "import fewbeam, fewbeam.simulate, fewbeam.world, fewbeam.vehicle, fewbeam.scenario, "
-    "fewbeam.io, fewbeam.replay, fewbeam.plots, fewbeam.cli"
-)
-
-
-def _importtime_s(module: str, repeats: int) -> float:
-    """``python -X importtime``'s cumulative time of ``module`` (s), min over repeats."""
-    best = math.inf
-    for _ in range(repeats):
-        out = subprocess.run(
-            [sys.executable, "-X", "importtime", "-c", f"import {module}"],
-            check=True,
-            capture_output=True,
-            text=True,
-        )
-        for line in out.stderr.splitlines():
-            parts = line.split("|")
-            if len(parts) == 3 and parts[2].strip() == module:
-                best = min(best, int(parts[1]) * 1e-6)
-    return best
-
-
-def bench_imports(repeats: int) -> dict[str, Any]:
-    """Cold import of the onboard core and of the whole toolkit, in fresh interpreters."""
-    out = subprocess.run(
-        [sys.executable, "-c", _CORE_CHECK], check=True, capture_output=True, text=True
-    )
-    heavy = out.stdout.strip()
-    check(heavy == "", f"import fewbeam loads non-core packages: {heavy}")
-    core = _import_time_s("import fewbeam", repeats)
-    everything = _import_time_s(_ALL, repeats)
-    return {
-        "onboard_core": core["min_s"],
-        "fewbeam_all": everything["min_s"],
-        "onboard_core_importtime_s": _importtime_s("fewbeam", repeats),
-        "onboard_core_first_s": core["first_s"],
-        "fewbeam_all_first_s": everything["first_s"],
-        "interpreter_start_s": core["interpreter_s"],
-        "repeats": repeats,
-        "note": "seconds beyond a bare interpreter start; min over repeats",
-    }
-
-
 # ----------------------------------------------------------------------- simulator
 def bench_simulate(n_pings: int, progress: Progress | None) -> dict[str, Any]:
     """One ping of the prototype in the field-trial world, attitude changing every ping."""
@@ -294,7 +128,7 @@ def bench_closed_loop(duration_s: float | None, progress: Progress | None) -> di
 
     setup = build_run_setup(load_scenario("claytor"))
     if duration_s is not None:
-        setup = replace_duration(setup, min(duration_s, setup.duration_s))
+        setup = dataclasses.replace(setup, duration_s=min(duration_s, setup.duration_s))
     if progress:
         progress(f"closed loop claytor, {setup.duration_s:g} s of mission")
     w0, c0 = time.perf_counter(), time.process_time()
@@ -457,7 +291,11 @@ def run_benchmarks(
             geometry, rep, mode.quiet_pings
         )
         r = bench_avoider(
-            geometry, rep, mode.step_pings, with_oracles=mode.oracles, progress=progress
+            geometry,
+            rep,
+            mode.step_pings,
+            with_oracles=mode.oracles,
+            progress=progress,
         )
         results["checks"][f"parts_vs_oracles_{rep}"] = r["checks"]
         steps[rep] = r["step_us"]
@@ -490,13 +328,13 @@ def run_benchmarks(
 
 
 def _live_case(name: str, n_pings: int, progress: Progress | None) -> dict[str, Any]:
-    """A latency case of ``fewbeam.live._ros2_bench``; ``{"skipped": reason}`` without the
+    """A latency case of :mod:`fewbeam.bench._ros2`; ``{"skipped": reason}`` without the
     ``live`` extra (cyclonedds)."""
     try:
-        from fewbeam.live import _ros2_bench
+        from fewbeam.bench import _ros2
     except ImportError as exc:
         return {"skipped": f"the live extra (cyclonedds) is not installed ({exc})"}
-    case: Callable[[int, Progress | None], dict[str, Any]] = getattr(_ros2_bench, name)
+    case: Callable[[int, Progress | None], dict[str, Any]] = getattr(_ros2, name)
     return case(n_pings, progress)
 
 
@@ -508,113 +346,3 @@ def bench_ros2(n_pings: int, progress: Progress | None) -> dict[str, Any]:
 def bench_live_loop(n_pings: int, progress: Progress | None) -> dict[str, Any]:
     """Ping in → decision out through ``fewbeam live``'s loop over loopback ROS 2."""
     return _live_case("bench_live_loop_latency", n_pings, progress)
-
-
-# ---------------------------------------------------------------------------- table
-def _fmt(x: object, nd: int = 0) -> str:
-    if x is None:
-        return "-"
-    if isinstance(x, float):
-        return f"{x:,.{nd}f}"
-    return str(x)
-
-
-def format_table(report: BenchReport) -> str:
-    """The report as a plain-text table (µs unless stated; p50 / p99 / max)."""
-    r = report.results
-    m = r["machine"]
-    lines = [
-        f"fewbeam bench ({r['mode']}): {m['cpu_model']}, {m['usable_cores']} core(s), "
-        f"load {m['load_average_1_5_15'][0]}; Python {m['python']}, numpy {m['numpy']}, "
-        f"scipy {m['scipy']}",
-        "",
-        f"{'case':44s} {'p50':>9s} {'p99':>9s} {'max':>9s}",
-    ]
-
-    def row(name: str, s: Mapping[str, Any]) -> None:
-        lines.append(f"{name:44s} {_fmt(s['p50']):>9s} {_fmt(s['p99']):>9s} {_fmt(s['max']):>9s}")
-
-    for rep, s in r["avoider_step_us"].items():
-        row(f"Avoider.step prototype {rep} (us)", s)
-        lines.append(f"{'  real-time margin (interval / p99)':44s} {s['realtime_margin']:>9.0f}x")
-        lines.append(
-            f"{'  CPU-time mean; best mean of 10 steps':44s} {_fmt(s['process_time_mean']):>9s} "
-            f"{_fmt(s['min_chunk_mean']):>9s}"
-        )
-        for part in ("propagation", "measurement_update", "decision"):
-            row(f"  {part.replace('_', ' ')}", r["avoider_parts_us"][rep][part])
-    row("simulate_ping, field-trial world (us)", r["simulate_ping_us"])
-    ros = r.get("ros2_latency", {})
-    if "latency_ms" in ros:
-        fmt2 = ros["latency_ms"]
-        lines.append(
-            f"{'ROS 2 ping in -> decision out, loopback (ms)':44s} {fmt2['p50']:>9.2f} "
-            f"{fmt2['p99']:>9.2f} {fmt2['max']:>9.2f}"
-        )
-        lines.append(
-            f"{'  ping interval (ms); interval / p99':44s} {ros['ping_interval_ms']:>9.0f} "
-            f"{ros['margin']:>8.0f}x"
-        )
-    elif ros:
-        lines.append(f"ROS 2 latency: skipped ({ros.get('skipped')})")
-    live = r.get("live_loop_latency", {})
-    if "latency_ms" in live:
-        fmt3 = live["latency_ms"]
-        lines.append(
-            f"{'fewbeam live loop, ROS 2 in -> out (ms)':44s} {fmt3['p50']:>9.2f} "
-            f"{fmt3['p99']:>9.2f} {fmt3['max']:>9.2f}"
-        )
-        lines.append(
-            f"{'  ping interval (ms); interval / p99':44s} {live['ping_interval_ms']:>9.0f} "
-            f"{live['margin']:>8.0f}x"
-        )
-    elif live:
-        lines.append(f"fewbeam live loop latency: skipped ({live.get('skipped')})")
-    loop = r["closed_loop"]
-    lines.append(
-        f"closed loop claytor: {loop['mission_s']:.0f} s of mission in {loop['wall_s']:.1f} s "
-        f"wall ({loop['process_s']:.1f} s CPU): real-time factor "
-        f"{loop['realtime_factor_wall']:.1f} (CPU {loop['realtime_factor_cpu']:.1f})"
-    )
-    lines.append("")
-    lines.append("scaling (Avoider.step p50 / p99 us)")
-    sc = r["scaling"]
-    for n_bins, c in sc["bins"]["cases"].items():
-        lines.append(
-            f"  9 beams x {n_bins:>4s} bins  2x2d {_fmt(c['2x2d']['step_us']['p50']):>8s} / "
-            f"{_fmt(c['2x2d']['step_us']['p99']):>8s}   3d {_fmt(c['3d']['step_us']['p50']):>8s}"
-            f" / {_fmt(c['3d']['step_us']['p99']):>8s}"
-        )
-    lines.append(
-        f"  growth exponent vs cells: 2x2d {sc['bins']['exponent_2x2d']:.2f}, "
-        f"3d {sc['bins']['exponent_3d']:.2f}"
-    )
-    for c in sc["beams"]["cases"].values():
-        lines.append(
-            f"  fan {c['geometry']:>22s} 2x2d ({c['n_cells']:>6d} cells) "
-            f"{_fmt(c['step_us']['p50']):>8s} / {_fmt(c['step_us']['p99']):>8s}"
-        )
-    lines.append(f"  growth exponent vs cells: 2x2d {sc['beams']['exponent_2x2d']:.2f}")
-    imp = r["import_s"]
-    lines.append("")
-    lines.append(
-        f"import: onboard core {imp['onboard_core']:.2f} s (-X importtime "
-        f"{imp['onboard_core_importtime_s']:.2f} s), whole toolkit {imp['fewbeam_all']:.2f} s; "
-        f"beyond an interpreter start of {imp['interpreter_start_s']:.2f} s"
-    )
-    if r["oracle_speedup"]:
-        lines.append("")
-        lines.append("speed-up over the simplest correct implementation (oracle / fast p50)")
-        for rep, parts in r["oracle_speedup"].items():
-            text = ", ".join(
-                f"{k.replace('_', ' ')} {v['speedup']:,.0f}x" for k, v in parts.items()
-            )
-            lines.append(f"  {rep}: {text}")
-    lines.append("")
-    lines.append("goals")
-    for g in r["goals"]:
-        state = "n/a" if g["met"] is None else "met" if g["met"] else "MISSED"
-        op = "<=" if g["kind"] == "max" else ">="
-        lines.append(f"  {g['goal']:36s} {_fmt(g['value'], 2):>12s} {op} {g['bound']:g}: {state}")
-    lines.append(f"(all checks passed; {r['elapsed_s']:.0f} s)")
-    return "\n".join(lines)

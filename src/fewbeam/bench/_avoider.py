@@ -1,9 +1,9 @@
-"""The cases of the benchmark suite (private to :mod:`fewbeam.bench`).
+"""The avoider's cases of the benchmark: the step, its parts, their oracles' checks.
 
 Every case builds its inputs from fixed seeds, checks the result against a reference
-(:mod:`fewbeam._bench_oracles` or a stated property) and only then times it. A failed
-check raises :class:`BenchmarkCheckError`; no figure is reported for code that gives wrong
-answers.
+(:mod:`fewbeam.bench._oracles` or a stated property) and only then times it. A failed
+check raises :class:`~fewbeam.bench.BenchmarkCheckError`; no figure is reported for code
+that gives wrong answers.
 """
 
 from __future__ import annotations
@@ -11,22 +11,21 @@ from __future__ import annotations
 import dataclasses
 import math
 import time
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-import numpy.typing as npt
 
-from fewbeam._bench_oracles import (
+from fewbeam.avoider import Avoider, AvoiderConfig, Waypoint
+from fewbeam.bench._base import Progress, check, stats_us
+from fewbeam.bench._oracles import (
     bayes_update_oracle,
     collision_oracle,
     llr_oracle,
     propagate_oracle,
 )
-from fewbeam.avoider import Avoider, AvoiderConfig, Waypoint
 from fewbeam.decision import DecisionMaker, DecisionResult, HelmPlan
-from fewbeam.errors import FewbeamError
 from fewbeam.map import PolarMap
 from fewbeam.measurement import (
     BackgroundEstimator,
@@ -39,41 +38,16 @@ from fewbeam.navigation import NavState
 from fewbeam.sonar import Ping, SonarGeometry
 
 __all__ = [
-    "BenchmarkCheckError",
+    "WAYPOINT",
+    "AvoiderParts",
     "StepSequence",
     "bench_avoider",
     "check_scripted_approach",
-    "stats_us",
 ]
 
-FloatArray = npt.NDArray[np.float64]
-Progress = Callable[[str], None]
 BACKGROUND_DB = 60.0
 ECHO_DB = 20.0
 SPEED_MPS = 1.5
-
-
-class BenchmarkCheckError(FewbeamError, RuntimeError):
-    """A benchmark's result disagreed with its reference: no figure is reported."""
-
-
-def check(condition: bool, what: str) -> None:
-    """Raise :class:`BenchmarkCheckError` naming ``what`` unless ``condition``."""
-    if not condition:
-        raise BenchmarkCheckError(f"benchmark check failed: {what}")
-
-
-def stats_us(samples_s: Sequence[float] | FloatArray) -> dict[str, float]:
-    """p50, p99, max, mean and min of durations (given in s) in µs, and their number."""
-    us = np.asarray(samples_s, dtype=np.float64) * 1e6
-    return {
-        "p50": float(np.percentile(us, 50)),
-        "p99": float(np.percentile(us, 99)),
-        "max": float(us.max()),
-        "mean": float(us.mean()),
-        "min": float(us.min()),
-        "n": int(us.size),
-    }
 
 
 # ------------------------------------------------------------------------------ inputs
@@ -147,6 +121,7 @@ def _centre_beam(g: SonarGeometry) -> int:
     return int(np.argmin([abs(b.azimuth_rad) + abs(b.elevation_rad) for b in g.beams]))
 
 
+#: The waypoint every case steers toward: 0.05 rad to starboard of the start heading, level.
 WAYPOINT = Waypoint(heading_rad=0.05, pitch_rad=0.0)
 
 
@@ -214,11 +189,37 @@ def check_scripted_approach(
 
 
 # ---------------------------------------------------------- the parts, from public pieces
-class _Parts:
+class AvoiderParts:
     """The avoider's pipeline rebuilt from its public parts, to time each part alone.
 
     Built exactly as :class:`~fewbeam.Avoider` builds its own (same settings, same
-    trajectory seed); it runs propagate → update → choose without the health screening.
+    trajectory seed); it runs propagate → update → choose without the health screening,
+    through the public, checked calls (``Propagator.propagate``,
+    ``log_likelihood_ratio`` + ``PolarMap.add_beam_log_likelihood_ratio`` +
+    ``BackgroundEstimator.update``, ``DecisionMaker.choose``). The benchmark times its
+    parts; ``tests/core/test_step_fast_paths.py`` checks ``Avoider.step`` against it.
+
+    Parameters
+    ----------
+    geometry
+        The sonar.
+    cfg
+        The avoider's settings.
+    share
+        An avoider whose operator caches (propagators and decision maker) are shared,
+        so that a warmed-up avoider's caches serve the parts too; ``None`` builds fresh
+        ones.
+
+    Examples
+    --------
+    >>> from fewbeam import AvoiderConfig, SonarGeometry
+    >>> seq = StepSequence.make(SonarGeometry.paper_9beam(), 3, seed=0)
+    >>> parts = AvoiderParts(seq.geometry, AvoiderConfig())
+    >>> for nav, ping in zip(seq.navs, seq.pings()):
+    ...     parts.propagate(nav)
+    ...     parts.update(ping)
+    >>> parts.decide(seq.navs[-1])
+    False
     """
 
     def __init__(
@@ -253,12 +254,14 @@ class _Parts:
         self.last_t: float | None = None
 
     def reset(self) -> None:
+        """Forget the map, the background, the decision's hysteresis and the last time."""
         self.map.reset()
         self.background.reset()
         self.decider.reset()
         self.last_t = None
 
     def propagate(self, nav: NavState) -> None:
+        """Propagate every grid over the time since the last call (none on the first)."""
         tau = 0.0 if self.last_t is None else nav.t_s - self.last_t
         self.last_t = nav.t_s
         if tau <= 0.0:
@@ -268,6 +271,8 @@ class _Parts:
             grid.set_probability(prop.propagate(grid.probability(), dist, tau, self.cfg.prior))
 
     def update(self, ping: Ping) -> None:
+        """Add the ping's evidence to the map (once the background is ready), then learn
+        the background from it (bright samples excluded)."""
         exclude = None
         if self.background.ready:
             m = self.cfg.measurement
@@ -296,10 +301,11 @@ class _Parts:
         return self.decider.choose(probs, speed, (WAYPOINT.heading_rad, 0.0), plan=plan)
 
     def decide(self, nav: NavState) -> bool:
+        """Whether :meth:`choose` takes over."""
         return self.choose(nav).takeover
 
 
-def _check_parts(parts: _Parts, seq: StepSequence) -> dict[str, float]:
+def _check_parts(parts: AvoiderParts, seq: StepSequence) -> dict[str, float]:
     """Each part against its oracle, on the sequence's state after a warm-up."""
     cfg = parts.cfg
     pings = seq.pings()
@@ -363,22 +369,16 @@ def _check_parts(parts: _Parts, seq: StepSequence) -> dict[str, float]:
     }
 
 
-def _oracle_speedups(parts: _Parts, seq: StepSequence, times: dict[str, float]) -> dict[str, Any]:
-    """Time the oracles on one ping (min of a few) against the fast parts' p50."""
+def _oracle_speedups(
+    parts: AvoiderParts, seq: StepSequence, times: dict[str, float]
+) -> dict[str, Any]:
+    """Time the oracles on one ping against the fast parts' p50."""
     cfg = parts.cfg
     nav0, nav1 = seq.navs[0], seq.navs[1]
     dist = motion_distribution_from_nav(nav1, cfg.motion)
     tau = nav1.t_s - nav0.t_s
     ping = next(seq.pings())
     bg = np.full_like(ping.level_db, BACKGROUND_DB)
-
-    def best(fn: Callable[[], object], n: int = 1) -> float:
-        out = math.inf
-        for _ in range(n):
-            t0 = time.perf_counter()
-            fn()
-            out = min(out, time.perf_counter() - t0)
-        return out
 
     def prop() -> None:
         for grid in parts.map.grids:
@@ -392,9 +392,9 @@ def _oracle_speedups(parts: _Parts, seq: StepSequence, times: dict[str, float]) 
     probs = [g.probability() for g in parts.map.grids]
     speed = float(nav1.speed_mps or SPEED_MPS)
     oracle_us = {
-        "propagation": best(prop) * 1e6,
-        "measurement_update": best(upd) * 1e6,
-        "decision": best(lambda: collision_oracle(parts.decider, probs, speed)) * 1e6,
+        "propagation": _timed(prop, 1)[1] * 1e6,
+        "measurement_update": _timed(upd, 1)[1] * 1e6,
+        "decision": _timed(lambda: collision_oracle(parts.decider, probs, speed), 1)[1] * 1e6,
     }
     return {
         name: {
@@ -463,17 +463,57 @@ def bench_avoider(
     av = Avoider(geometry, cfg)
     out["n_cells"] = int(sum(g.grid.n_cells for g in av.map.grids))
     if with_checks:
-        out["checks"] = _check_parts(_Parts(geometry, cfg), seq)
+        out["checks"] = _check_parts(AvoiderParts(geometry, cfg), seq)
     if progress:
         progress(f"avoider {representation} {out['geometry']}: warm-up")
     _warm(av, seq)
     # Pings are drawn before timing, kept in memory when that is small (< 40 MB).
     small = len(seq) * geometry.n_beams * geometry.n_bins <= 5_000_000
     pings = list(seq.pings()) if small else None
+    out["step_us"], out["takeover_fraction"] = _time_steps(av, seq, pings, n_lead)
+    # The parts, on the avoider's pieces (its caches are warm: no second warm-up pass).
+    if progress:
+        progress(f"avoider {representation} {out['geometry']}: parts")
+    parts = AvoiderParts(geometry, cfg, share=av)
+    out["parts_us"] = _time_parts(parts, seq, pings, n_lead)
+    out["cache"] = [p.cache_info() for p in parts.props]
+    if with_oracles:
+        fast = {k: out["parts_us"][k]["p50"] for k in ("propagation", "measurement_update")}
+        fast["decision"] = out["parts_us"]["decision"]["p50"]
+        out["oracle_speedup"] = _oracle_speedups(parts, seq, fast)
+    return out
+
+
+def _timed(build: Callable[[], Any], repeats: int) -> tuple[Any, float]:
+    """``build()``'s last result and its least wall time over ``repeats`` calls (s)."""
+    best = math.inf
+    result = None
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        result = build()
+        best = min(best, time.perf_counter() - t0)
+    return result, best
+
+
+def _replay(seq: StepSequence, pings: list[Ping] | None) -> Iterator[Ping]:
+    """The sequence's pings: those drawn before timing, else drawn afresh (the same)."""
+    return iter(pings) if pings is not None else seq.pings()
+
+
+def _time_steps(
+    av: Avoider, seq: StepSequence, pings: list[Ping] | None, n_lead: int
+) -> tuple[dict[str, float], float]:
+    """``Avoider.step`` timed ping by ping after ``n_lead`` untimed pings.
+
+    Returns the step's figures (µs; with the CPU-time mean, the best mean of 10
+    consecutive steps and the real-time margin) and the fraction of timed pings that
+    took over.
+    """
+    n_pings = len(seq) - n_lead
     times = np.empty(n_pings)
     cpu = 0.0
     takeovers = 0
-    it = iter(pings) if pings is not None else seq.pings()
+    it = _replay(seq, pings)
     for i, nav in enumerate(seq.navs):
         ping = next(it)
         if i < n_lead:
@@ -493,15 +533,17 @@ def bench_avoider(
         times[: n_pings - n_pings % 10].reshape(-1, 10).mean(axis=1) if n_pings >= 10 else times
     )
     step["min_chunk_mean"] = float(chunks.min() * 1e6)
-    step["realtime_margin"] = geometry.ping_interval_s / (step["p99"] * 1e-6)
-    out["step_us"] = step
-    out["takeover_fraction"] = takeovers / n_pings
-    # The parts, on the avoider's pieces (its caches are warm: no second warm-up pass).
-    if progress:
-        progress(f"avoider {representation} {out['geometry']}: parts")
-    parts = _Parts(geometry, cfg, share=av)
+    step["realtime_margin"] = seq.geometry.ping_interval_s / (step["p99"] * 1e-6)
+    return step, takeovers / n_pings
+
+
+def _time_parts(
+    parts: AvoiderParts, seq: StepSequence, pings: list[Ping] | None, n_lead: int
+) -> dict[str, dict[str, float]]:
+    """Propagation, measurement update and decision timed one by one, after ``n_lead``."""
+    n_pings = len(seq) - n_lead
     t_prop, t_upd, t_dec = (np.empty(n_pings) for _ in range(3))
-    it = iter(pings) if pings is not None else seq.pings()
+    it = _replay(seq, pings)
     for i, nav in enumerate(seq.navs):
         ping = next(it)
         t0 = time.perf_counter()
@@ -514,20 +556,9 @@ def bench_avoider(
         if i >= n_lead:
             k = i - n_lead
             t_prop[k], t_upd[k], t_dec[k] = t1 - t0, t2 - t1, t3 - t2
-    out["parts_us"] = {
+    return {
         "propagation": stats_us(t_prop),
         "measurement_update": stats_us(t_upd),
         "decision": stats_us(t_dec),
         "propagate_plus_update": stats_us(t_prop + t_upd),
     }
-    out["cache"] = [p.cache_info() for p in parts.props]
-    if with_oracles:
-        fast = {k: out["parts_us"][k]["p50"] for k in ("propagation", "measurement_update")}
-        fast["decision"] = out["parts_us"]["decision"]["p50"]
-        out["oracle_speedup"] = _oracle_speedups(parts, seq, fast)
-    return out
-
-
-def replace_duration(setup: Any, duration_s: float) -> Any:
-    """A closed-loop setup with a shorter mission (for --quick)."""
-    return dataclasses.replace(setup, duration_s=duration_s)
