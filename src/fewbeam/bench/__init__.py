@@ -7,7 +7,9 @@
   of the prototype sonar with 2 × 2-D and 3-D maps, with the velocity changing every
   ping: p50, p99 and max over at least 1,000 pings, and the real-time margin (ping
   interval ÷ p99);
-- ``avoider_parts_us``: propagation, measurement update and decision, p50/p99 each;
+- ``avoider_parts_us``: propagation, measurement update and decision, p50/p99 each,
+  and the operators a ping builds on a cache miss (``cache_miss_ms``: a translation
+  operator per grid for a new lattice corner, the swept-cell operator for a new speed);
 - ``simulate_ping_us``: one ping synthesised in the field-trial world;
 - ``closed_loop_realtime_factor``: simulated mission seconds per wall second for the
   ``claytor`` scenario (a shortened run with ``quick``);

@@ -9,6 +9,7 @@ that gives wrong answers.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 import time
 from collections.abc import Callable, Iterator
@@ -33,7 +34,12 @@ from fewbeam.measurement import (
     dilated_background_db,
     log_likelihood_ratio,
 )
-from fewbeam.motion import Propagator, motion_distribution_from_nav
+from fewbeam.motion import (
+    Propagator,
+    motion_distribution_from_nav,
+    ray_directions,
+    translation_operator,
+)
 from fewbeam.navigation import NavState
 from fewbeam.sonar import Ping, SonarGeometry
 
@@ -442,6 +448,7 @@ def bench_avoider(
     progress: Progress | None = None,
     walk: float = 1.0,
     sway: bool = True,
+    cache_miss: bool = False,
 ) -> dict[str, Any]:
     """Time ``Avoider.step`` and its parts over ``n_pings`` pings after a warm-up.
 
@@ -451,7 +458,8 @@ def bench_avoider(
     ``background_min_pings + 10`` pings are run untimed (the background estimator warms
     up) and the next ``n_pings`` are timed one by one with ``time.perf_counter``; the
     process time of the whole timed loop is reported too (it excludes time the process
-    waited for the CPU on a loaded machine).
+    waited for the CPU on a loaded machine). With ``cache_miss``, also what a ping pays
+    on a cache miss (:func:`_cache_miss_ms`).
     """
     cfg = AvoiderConfig(representation=representation)  # type: ignore[arg-type]
     n_lead = cfg.background_min_pings + 10
@@ -477,11 +485,48 @@ def bench_avoider(
     parts = AvoiderParts(geometry, cfg, share=av)
     out["parts_us"] = _time_parts(parts, seq, pings, n_lead)
     out["cache"] = [p.cache_info() for p in parts.props]
+    if cache_miss:
+        out["cache_miss_ms"] = _cache_miss_ms(parts, seq)
     if with_oracles:
         fast = {k: out["parts_us"][k]["p50"] for k in ("propagation", "measurement_update")}
         fast["decision"] = out["parts_us"]["decision"]["p50"]
         out["oracle_speedup"] = _oracle_speedups(parts, seq, fast)
     return out
+
+
+def _cache_miss_ms(parts: AvoiderParts, seq: StepSequence, repeats: int = 3) -> dict[str, float]:
+    """The operators a ping builds on a cache miss, built afresh (ms, min of ``repeats``).
+
+    ``translation_operators``: one lattice displacement's operator for every grid of the
+    map (what a new velocity costs per lattice corner); ``swept_cell_operator``: the
+    decision's operator at a new speed, on a fresh :class:`~fewbeam.decision.DecisionMaker`.
+    Checked first: each fresh operator equals the cached one the timed pings used.
+    """
+    cfg = parts.cfg
+    nav = seq.navs[-1]
+    tau = nav.t_s - seq.navs[-2].t_s
+    velocity = np.array([nav.speed_mps or 0.0, nav.sway_mps or 0.0, nav.heave_mps or 0.0])
+    q = cfg.motion.quadrature_points
+    t_translation = 0.0
+    for prop in parts.props:
+        key = prop.lattice_key(velocity * tau)
+        d = np.asarray(key, dtype=np.float64) * cfg.motion.displacement_step_m
+        rays = ray_directions(prop.grid, q)
+        fresh, t = _timed(functools.partial(translation_operator, prop.grid, d, q, rays), repeats)
+        worst = float(abs(fresh.matrix - prop.translation_operator(key).matrix).max())
+        check(worst < 1e-12, f"a fresh translation operator differs from the cached by {worst:.2e}")
+        t_translation += t
+    speed = min(max(float(nav.speed_mps or 0.0), 0.0), cfg.decision.max_speed_mps)
+    grids = tuple(g.grid for g in parts.map.grids)
+    t_swept = math.inf
+    for _ in range(repeats):  # a new maker each time: its cache is empty
+        rng = np.random.default_rng(cfg.decision.trajectory_seed)
+        maker = DecisionMaker(grids, cfg.decision, rng)
+        swept, t = _timed(functools.partial(maker.swept_operator, speed), 1)
+        t_swept = min(t_swept, t)
+    changed = (swept != parts.decider.swept_operator(speed)).nnz
+    check(changed == 0, f"a fresh swept-cell operator differs from the cached in {changed} cells")
+    return {"translation_operators": t_translation * 1e3, "swept_cell_operator": t_swept * 1e3}
 
 
 def _timed(build: Callable[[], Any], repeats: int) -> tuple[Any, float]:

@@ -85,6 +85,12 @@ def _step_rows(steps: Mapping[str, Any], parts: Mapping[str, Any]) -> list[str]:
         )
         for part in ("propagation", "measurement_update", "decision"):
             lines.append(_row(f"  {part.replace('_', ' ')}", parts[rep][part]))
+        miss = parts[rep].get("cache_miss_ms")
+        if miss:
+            lines.append(
+                f"  cache miss: translation operators {miss['translation_operators']:.1f} ms, "
+                f"swept-cell operator {miss['swept_cell_operator']:.1f} ms"
+            )
     return lines
 
 

@@ -296,11 +296,13 @@ def run_benchmarks(
             mode.step_pings,
             with_oracles=mode.oracles,
             progress=progress,
+            cache_miss=True,
         )
         results["checks"][f"parts_vs_oracles_{rep}"] = r["checks"]
         steps[rep] = r["step_us"]
         parts[rep] = {k: {q: v[q] for q in ("p50", "p99", "max")} for k, v in r["parts_us"].items()}
         parts[rep]["cache"] = r["cache"]
+        parts[rep]["cache_miss_ms"] = r["cache_miss_ms"]
         if "oracle_speedup" in r:
             speedups[rep] = r["oracle_speedup"]
     results["avoider_step_us"] = steps
