@@ -11,7 +11,8 @@ One iteration per ping interval ``Δt``:
 5. the helm turns the decision into set-points (the mission's LOS guidance when the avoider
    does not take over), and the vehicle's dynamics run for ``Δt`` at their own smaller step.
 
-Everything is recorded; the metrics are computed from the records (:mod:`._metrics`).
+Everything is recorded (:class:`_Recorder`); the metrics are computed from the records
+(:mod:`._metrics`).
 Randomness comes from one ``numpy.random.SeedSequence`` spawned into independent streams
 for the world, the sonar's fading, the vehicle's process noise and the navigation noise.
 """
@@ -19,7 +20,7 @@ for the world, the sonar's fading, the vehicle's process noise and the navigatio
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from typing import Literal
 
@@ -31,7 +32,7 @@ from fewbeam.errors import ConfigError
 from fewbeam.navigation import NavState
 from fewbeam.rotation import rotation_body2ned
 from fewbeam.simulate import PingSimulator, Pose, SonarAcoustics
-from fewbeam.sonar import SonarGeometry
+from fewbeam.sonar import Ping, SonarGeometry
 from fewbeam.threshold import ThresholdAvoider, ThresholdConfig
 from fewbeam.vehicle import (
     AvoidanceHelm,
@@ -215,10 +216,129 @@ def _navigation(
     )
 
 
+class _Recorder:
+    """The closed loop's records, ping by ping; :meth:`finish` builds the :class:`RunRecord`.
+
+    Besides what the vehicle and the sonar did, it keeps the truth the metrics need: where
+    the targets were, the hull's clearance to each and to the seafloor, and the avoider's
+    occupancy at the closest approach (or at the end, when there are no targets).
+    """
+
+    def __init__(self, setup: RunSetup, n_max: int) -> None:
+        geometry, n_t = setup.geometry, len(setup.world.targets)
+        self._setup = setup
+        self._n = 0
+        self._t = np.empty(n_max)
+        self._levels = np.empty((n_max, geometry.n_beams, geometry.n_bins))
+        self._pos = np.empty((n_max, 3))
+        self._eul = np.empty((n_max, 3))
+        self._vel = np.empty((n_max, 3))
+        self._rates = np.empty((n_max, 3))
+        self._alt = np.empty(n_max)
+        self._tgt = np.empty((n_max, n_t, 3))
+        self._tclear = np.empty((n_max, n_t))
+        self._sclear = np.empty(n_max)
+        self._wp_index = np.empty(n_max, dtype=np.int64)
+        self._decisions: list[Decision] = []
+        self._best_clear = math.inf
+        self._best_index = 0
+        self._best_occ: dict[str, FloatArray] = {}
+
+    def record(
+        self,
+        t_s: float,
+        state: VehicleState,
+        ping: Ping,
+        altitude_m: float,
+        decision: Decision,
+        waypoint_index: int,
+        occupancy: Callable[[], Mapping[str, FloatArray]],
+    ) -> None:
+        """Record one ping: the state it was sent from, what came back, what was decided.
+
+        ``occupancy`` is called (and its grids kept as float32) only when the hull is
+        closer to a target than at any ping before.
+        """
+        setup, world, n = self._setup, self._setup.world, self._n
+        clearance = world.clearance_m(
+            state.position_ned_m,
+            setup.hull_radius_m,
+            t_s=t_s,
+            hull_length_m=setup.hull_length_m,
+            heading_rad=state.heading_rad,
+            pitch_rad=state.pitch_rad,
+        )
+        self._t[n] = t_s
+        self._levels[n] = ping.level_db
+        self._pos[n], self._eul[n] = state.position_ned_m, state.euler_rad
+        self._vel[n], self._rates[n] = state.velocity_body_mps, state.rates_body_rps
+        self._alt[n] = altitude_m
+        for k, target in enumerate(world.targets):
+            self._tgt[n, k] = target.centre_at(t_s)
+        self._tclear[n] = clearance
+        self._sclear[n] = world.seafloor_clearance_m(state.position_ned_m, setup.hull_radius_m)
+        self._wp_index[n] = waypoint_index
+        self._decisions.append(decision)
+        nearest = float(clearance.min()) if len(world.targets) else math.inf
+        if nearest < self._best_clear:
+            self._best_clear, self._best_index = nearest, n
+            self._best_occ = _float32_grids(occupancy())
+        self._n = n + 1
+
+    def finish(
+        self,
+        completion_time_s: float | None,
+        occupancy: Callable[[], Mapping[str, FloatArray]],
+    ) -> RunRecord:
+        """The run's record: the pings recorded so far, trimmed copies of the buffers.
+
+        ``completion_time_s`` is the time the mission completed (``None`` if it did not);
+        ``occupancy`` gives the final map, kept when no closest approach was (no targets).
+        """
+        m = self._n
+        best_occ = self._best_occ or _float32_grids(occupancy())
+        return RunRecord(
+            setup=self._setup,
+            ping_time_s=self._t[:m].copy(),
+            level_db=self._levels[:m].copy(),
+            position_ned_m=self._pos[:m].copy(),
+            euler_rad=self._eul[:m].copy(),
+            velocity_body_mps=self._vel[:m].copy(),
+            rates_body_rps=self._rates[:m].copy(),
+            altitude_m=self._alt[:m].copy(),
+            decisions=self._decisions,
+            target_position_ned_m=self._tgt[:m].copy(),
+            target_clearance_m=self._tclear[:m].copy(),
+            seafloor_clearance_m=self._sclear[:m].copy(),
+            waypoint_index=self._wp_index[:m].copy(),
+            mission_completed=completion_time_s is not None,
+            completion_time_s=completion_time_s,
+            closest_approach_index=self._best_index,
+            closest_approach_occupancy=best_occ,
+            action_names=self._setup.avoider.decision.actions,
+        )
+
+
+def _float32_grids(occupancy: Mapping[str, FloatArray]) -> dict[str, FloatArray]:
+    """The occupancy grids as float32 copies (what the run log stores)."""
+    return {k: v.astype(np.float32) for k, v in occupancy.items()}
+
+
+def _avoider(setup: RunSetup) -> Avoider | ThresholdAvoider:
+    """The avoider the run flies: :class:`fewbeam.Avoider`, or the threshold baseline."""
+    if setup.threshold is None:
+        return Avoider(setup.geometry, setup.avoider)
+    return ThresholdAvoider(setup.geometry, setup.threshold)
+
+
 def run_closed_loop(
     setup: RunSetup, *, progress: Callable[[float], None] | None = None
 ) -> RunRecord:
     """Run one closed-loop encounter and record it.
+
+    Each ping: sense (the sonar's ping and the navigation at the vehicle's state), step
+    (the avoider, toward the guidance's waypoint), record (:class:`_Recorder`), act (the
+    helm's set-points, the vehicle's dynamics over the ping interval).
 
     Parameters
     ----------
@@ -237,11 +357,7 @@ def run_closed_loop(
     simulator = PingSimulator(
         geometry, setup.acoustics, world, cross_beam_fading=setup.cross_beam_fading
     )
-    avoider: Avoider | ThresholdAvoider = (
-        Avoider(geometry, setup.avoider)
-        if setup.threshold is None
-        else ThresholdAvoider(geometry, setup.threshold)
-    )
+    avoider = _avoider(setup)
     guidance = LOSGuidance.from_mission(setup.mission, lookahead_m=setup.lookahead_m)
     helm = setup.helm
     helm.reset()
@@ -249,107 +365,48 @@ def run_closed_loop(
     n_sub = max(1, round(interval / setup.dynamics_step_s))
     dt = interval / n_sub
     n_max = math.floor(setup.duration_s / interval + 1e-9) + 1
-    n_t = len(world.targets)
     use_model_background = setup.avoider.background == "model"
-
-    t_rec = np.empty(n_max)
-    levels = np.empty((n_max, geometry.n_beams, geometry.n_bins))
-    pos = np.empty((n_max, 3))
-    eul = np.empty((n_max, 3))
-    vel = np.empty((n_max, 3))
-    rates = np.empty((n_max, 3))
-    alt = np.empty(n_max)
-    tgt = np.empty((n_max, n_t, 3))
-    tclear = np.empty((n_max, n_t))
-    sclear = np.empty(n_max)
-    wp_index = np.empty(n_max, dtype=np.int64)
-    decisions: list[Decision] = []
-    best_clear = math.inf
-    best_index = 0
-    best_occ: dict[str, FloatArray] = {}
+    recorder = _Recorder(setup, n_max)
     completion: float | None = None
 
     state = setup.initial_state
-    n = 0
     last_progress = -1.0
     for n in range(n_max):
         t = n * interval
         if state.t_s != t:
             state = _with_time(state, t)
+        # Sense: the ping the sonar records at the nose, the navigation with its errors.
         pose = _sonar_pose(state, setup.hull_length_m)
         ping = simulator.simulate_ping(pose, t, rng_sonar)
         altitude = world.altitude_m(state.position_ned_m)
         nav = _navigation(state, altitude, setup.navigation_noise, rng_nav)
-        # The helm's plan: the guidance's line and the vehicle's offset from it (a⁰).
+        # Step: the helm's plan (the guidance's line and the vehicle's offset from it, a⁰).
         track = guidance.update(state.position_ned_m)
         waypoint = avoider_waypoint(guidance, track, state.position_ned_m)
         background = simulator.background_db(pose, t) if use_model_background else None
         decision = avoider.step(ping, nav, waypoint, background_db=background)
-
-        clearance = world.clearance_m(
-            state.position_ned_m,
-            setup.hull_radius_m,
-            t_s=t,
-            hull_length_m=setup.hull_length_m,
-            heading_rad=state.heading_rad,
-            pitch_rad=state.pitch_rad,
+        # Record: the state the ping was sent from, what came back, what was decided.
+        recorder.record(
+            t, state, ping, altitude, decision, guidance.active_index, avoider.occupancy
         )
-        t_rec[n] = t
-        levels[n] = ping.level_db
-        pos[n], eul[n] = state.position_ned_m, state.euler_rad
-        vel[n], rates[n] = state.velocity_body_mps, state.rates_body_rps
-        alt[n] = altitude
-        for k, target in enumerate(world.targets):
-            tgt[n, k] = target.centre_at(t)
-        tclear[n] = clearance
-        sclear[n] = world.seafloor_clearance_m(state.position_ned_m, setup.hull_radius_m)
-        wp_index[n] = guidance.active_index
-        decisions.append(decision)
-        nearest = float(clearance.min()) if n_t else math.inf
-        if nearest < best_clear:
-            best_clear, best_index = nearest, n
-            best_occ = {k: v.astype(np.float32) for k, v in avoider.occupancy().items()}
         if progress is not None and t - last_progress >= 1.0:
             progress(min(1.0, t / setup.duration_s))
             last_progress = t
-
-        # The guidance's set-points for this state: its update above (same position).
-        mission_sp = Setpoints(
-            heading_rad=track.heading_rad, depth_m=track.depth_m, speed_mps=guidance.speed_mps
-        )
         if guidance.finished:
             completion = t
             break
+        # Act: the guidance's set-points for this state (its update above), through the helm.
+        mission_sp = Setpoints(
+            heading_rad=track.heading_rad, depth_m=track.depth_m, speed_mps=guidance.speed_mps
+        )
         sp = helm.setpoints(
             mission_sp, state, decision.action, decision.takeover, altitude_m=altitude
         )
         for _ in range(n_sub):
             state = setup.vehicle.step(state, sp, dt, rng_vehicle)
-    m = n + 1
     if progress is not None:
         progress(1.0)
-    if not best_occ:
-        best_occ = {k: v.astype(np.float32) for k, v in avoider.occupancy().items()}
-    return RunRecord(
-        setup=setup,
-        ping_time_s=t_rec[:m].copy(),
-        level_db=levels[:m].copy(),
-        position_ned_m=pos[:m].copy(),
-        euler_rad=eul[:m].copy(),
-        velocity_body_mps=vel[:m].copy(),
-        rates_body_rps=rates[:m].copy(),
-        altitude_m=alt[:m].copy(),
-        decisions=decisions,
-        target_position_ned_m=tgt[:m].copy(),
-        target_clearance_m=tclear[:m].copy(),
-        seafloor_clearance_m=sclear[:m].copy(),
-        waypoint_index=wp_index[:m].copy(),
-        mission_completed=completion is not None,
-        completion_time_s=completion,
-        closest_approach_index=best_index,
-        closest_approach_occupancy=best_occ,
-        action_names=setup.avoider.decision.actions,
-    )
+    return recorder.finish(completion, avoider.occupancy)
 
 
 def _with_time(state: VehicleState, t_s: float) -> VehicleState:
