@@ -218,13 +218,14 @@ def _print_summary(summary: Any, out_dir: Path) -> None:
 def cmd_run(scenario: str, out: Path | None, sets: Sequence[str], *, quiet: bool = False) -> int:
     """Run a scenario (a file or a shipped name) in closed loop and write its outputs."""
     from fewbeam.config import parse_overrides
+    from fewbeam.plots import run_figures
     from fewbeam.scenario import load_scenario
 
     sc = load_scenario(scenario, overrides=parse_overrides(sets))
     run_scenario = _entry("run", "run")
     out_dir = out if out is not None else Path("runs") / sc.scenario.name
     if quiet or not sys.stderr.isatty():
-        result = run_scenario(sc, out_dir)
+        result = run_scenario(sc, out_dir, figures=run_figures)
     else:
         with Progress(
             TextColumn(f"[bold]{sc.scenario.name}"),
@@ -239,7 +240,7 @@ def cmd_run(scenario: str, out: Path | None, sets: Sequence[str], *, quiet: bool
             def progress(fraction: float) -> None:
                 bar.update(task, completed=min(max(float(fraction), 0.0), 1.0))
 
-            result = run_scenario(sc, out_dir, progress=progress)
+            result = run_scenario(sc, out_dir, progress=progress, figures=run_figures)
     _print_summary(getattr(result, "summary", result), out_dir)
     return EXIT_OK
 

@@ -90,7 +90,9 @@ def test_run_calls_the_runner_with_overrides_and_prints_summary(
 ) -> None:
     calls: list[tuple[Any, Path]] = []
 
-    def fake_run(scenario: Any, out_dir: Path, progress: Any = None) -> dict[str, Any]:
+    def fake_run(
+        scenario: Any, out_dir: Path, progress: Any = None, figures: Any = None
+    ) -> dict[str, Any]:
         calls.append((scenario, out_dir))
         return {"scenario": scenario.scenario.name, "collided": False, "n_pings": 100}
 

@@ -23,7 +23,7 @@ pytestmark = pytest.mark.slow
 @pytest.fixture(scope="module")
 def trial(tmp_path_factory: pytest.TempPathFactory) -> tuple[dict[str, Any], dict[str, Any], Path]:
     out = tmp_path_factory.mktemp("claytor")
-    run = run_scenario(load_scenario("claytor"), out, figures=False)
+    run = run_scenario(load_scenario("claytor"), out)
     summary = replay(out / "run.nc", (4.0, 7.0, 10.0), (), out / "replay")
     return run, summary, out / "replay"
 

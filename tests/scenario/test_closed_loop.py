@@ -42,8 +42,8 @@ def test_head_on_sphere_is_avoided_early_and_the_mission_completed(
 
 def test_same_scenario_and_seed_give_identical_summary(tmp_path: Any) -> None:
     sc = load_scenario("head_on_sphere", overrides={"scenario.duration_s": 20.0})
-    a = run_scenario(sc, tmp_path / "a", figures=False, created_utc="2026-01-01T00:00:00+00:00")
-    b = run_scenario(sc, tmp_path / "b", figures=False, created_utc="2026-01-01T00:00:00+00:00")
+    a = run_scenario(sc, tmp_path / "a", created_utc="2026-01-01T00:00:00+00:00")
+    b = run_scenario(sc, tmp_path / "b", created_utc="2026-01-01T00:00:00+00:00")
     assert (tmp_path / "a" / "summary.json").read_bytes() == (
         tmp_path / "b" / "summary.json"
     ).read_bytes()

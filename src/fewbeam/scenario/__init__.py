@@ -39,6 +39,7 @@ from fewbeam.scenario._config_load import (
     scenario_to_dict,
     shipped_scenario_names,
 )
+from fewbeam.scenario._figures import RunFigures
 from fewbeam.scenario._metrics import in_corridor, path_deviation_m, run_metrics
 from fewbeam.scenario._output import record_to_run_log, settings_json, write_run_outputs
 from fewbeam.scenario._run import run_scenario
@@ -52,6 +53,7 @@ __all__ = [
     "HelmConfig",
     "KinematicVehicleConfig",
     "NavigationNoise",
+    "RunFigures",
     "RunRecord",
     "RunSetup",
     "Scenario",

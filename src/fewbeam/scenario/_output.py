@@ -22,6 +22,7 @@ from fewbeam.io import (
     write_json_atomic,
     write_run_log,
 )
+from fewbeam.scenario._figures import RunFigures
 from fewbeam.scenario._metrics import run_metrics
 from fewbeam.scenario._runner import RunRecord
 
@@ -125,23 +126,24 @@ def write_run_outputs(
     out_dir: str | Path,
     *,
     created_utc: str,
-    figures: bool = True,
+    figures: RunFigures | None = None,
 ) -> dict[str, Any]:
     """Write ``run.nc``, the figures and ``summary.json`` into ``out_dir``; return the summary.
 
     Every file is written atomically; ``summary.json`` last, so its presence means the
     run's outputs are complete. The summary holds no wall-clock time: the same scenario
     and seed give the same summary, byte for byte.
+
+    ``figures`` draws the figures (e.g. :func:`fewbeam.plots.run_figures`); without it
+    there are none, and the summary's ``"figures"`` list is empty.
     """
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     log = record_to_run_log(record, created_utc=created_utc)
     write_run_log(out / "run.nc", log)
     figure_names: list[str] = []
-    if figures:
-        from fewbeam.plots import run_figures
-
-        figure_names = run_figures(
+    if figures is not None:
+        figure_names = figures(
             log,
             out,
             occupancy=record.closest_approach_occupancy,

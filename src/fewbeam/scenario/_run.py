@@ -9,6 +9,7 @@ from typing import Any
 
 from fewbeam.scenario._config import Scenario
 from fewbeam.scenario._config_build import build_run_setup
+from fewbeam.scenario._figures import RunFigures
 from fewbeam.scenario._output import write_run_outputs
 from fewbeam.scenario._runner import run_closed_loop
 
@@ -20,7 +21,7 @@ def run_scenario(
     out_dir: str | Path,
     *,
     progress: Callable[[float], None] | None = None,
-    figures: bool = True,
+    figures: RunFigures | None = None,
     created_utc: str | None = None,
 ) -> dict[str, Any]:
     """Build, run and record one closed-loop scenario.
@@ -34,7 +35,8 @@ def run_scenario(
     progress
         Called with the fraction of the mission time simulated.
     figures
-        Whether to draw the figures.
+        Draws the figures (e.g. :func:`fewbeam.plots.run_figures`, as ``fewbeam run``
+        does); none without it.
     created_utc
         Creation stamp for the run log's provenance; the current UTC time if omitted (the
         only wall-clock reading of a run: nothing simulated depends on it, and it is not
