@@ -24,6 +24,8 @@ if TYPE_CHECKING:
 
 __all__ = ["plot_echogram", "plot_level_breakdown"]
 
+FloatArray = npt.NDArray[np.float64]
+
 
 def _cmocean() -> Any:
     """Import cmocean, which builds its colour maps with an argument matplotlib 3.11 deprecates."""
@@ -103,10 +105,61 @@ def plot_echogram(
     >>> len(f.axes) >= 1
     True
     """
-    from matplotlib.colors import ListedColormap
-
     cmocean = _cmocean()
 
+    t, z = _echogram_input(ping_times_s, level_db, geometry, commands)
+    rows = _beam_rows(geometry, beams)
+    lo, hi = _colour_limits_db(z, vmin_db, vmax_db)
+    if fig is None:
+        fig = new_figure((9.0, 1.6 + 1.5 * len(rows)))
+    else:
+        fig.clear()
+    gs = _panel_grid(fig, len(rows), strips=commands is not None)
+    dt = float(np.median(np.diff(t))) if t.size > 1 else geometry.ping_interval_s
+    t_edges = np.concatenate([t - dt / 2, [t[-1] + dt / 2]])
+    r_edges = np.asarray(geometry.range_edges_m)
+    names = sorted(set(commands)) if commands is not None else []
+    cmd_map = _command_colours(names)
+    mesh: Any = None
+    first_ax = None
+    k = 0
+    for row in rows:
+        ax = fig.add_subplot(gs[k, 0], sharex=first_ax)
+        first_ax = first_ax or ax
+        mesh = ax.pcolormesh(
+            t_edges,
+            r_edges,
+            np.ma.masked_invalid(z[:, row, :].T),
+            cmap=cmocean.cm.thermal,
+            vmin=lo,
+            vmax=hi,
+            shading="flat",
+            rasterized=True,
+        )
+        ax.set_ylabel(f"{geometry.beams[row].name}\nrange (m)")
+        ax.tick_params(labelbottom=False)
+        k += 1
+        if commands is not None:
+            cax = fig.add_subplot(gs[k, 0], sharex=first_ax)
+            _command_strip(cax, t_edges, commands, names, cmd_map)
+            k += 1
+    last = fig.axes[-1]
+    last.tick_params(labelbottom=True)
+    last.set_xlabel("time (s)")
+    cb_ax = fig.add_subplot(gs[:, 1])
+    fig.colorbar(mesh, cax=cb_ax, label="level (dB re 1 µPa)")
+    if commands is not None:
+        _command_legend(fig, names, cmd_map)
+    return fig
+
+
+def _echogram_input(
+    ping_times_s: npt.ArrayLike,
+    level_db: npt.ArrayLike,
+    geometry: SonarGeometry,
+    commands: Sequence[str] | None,
+) -> tuple[FloatArray, FloatArray]:
+    """The echogram's times and levels as float arrays, checked against the geometry."""
     t = np.asarray(ping_times_s, dtype=np.float64)
     z = np.asarray(level_db, dtype=np.float64)
     if t.ndim != 1 or t.size == 0:
@@ -121,7 +174,13 @@ def plot_echogram(
         raise InputError(
             f"plot_echogram: commands must have one entry per ping ({t.size}), got {len(commands)}"
         )
-    rows = _beam_rows(geometry, beams)
+    return t, z
+
+
+def _colour_limits_db(
+    z: FloatArray, vmin_db: float | None, vmax_db: float | None
+) -> tuple[float, float]:
+    """The level colour limits: those given, else the finite levels' 2nd and 99.8th percentiles."""
     finite = z[np.isfinite(z)]
     lo = vmin_db if vmin_db is not None else (float(np.percentile(finite, 2)) if finite.size else 0)
     hi = (
@@ -129,76 +188,59 @@ def plot_echogram(
         if vmax_db is not None
         else (float(np.percentile(finite, 99.8)) if finite.size else 1)
     )
-    if fig is None:
-        fig = new_figure((9.0, 1.6 + 1.5 * len(rows)))
-    else:
-        fig.clear()
+    return lo, hi
+
+
+def _panel_grid(fig: Figure, n_beams: int, *, strips: bool) -> Any:
+    """The grid: a panel per beam (each with its command strip under it), a colour bar."""
     ratios: list[float] = []
-    for _ in rows:
+    for _ in range(n_beams):
         ratios.append(1.0)
-        if commands is not None:
+        if strips:
             ratios.append(0.12)
-    gs = fig.add_gridspec(
+    return fig.add_gridspec(
         len(ratios), 2, width_ratios=[1.0, 0.025], height_ratios=ratios, hspace=0.15
     )
-    dt = float(np.median(np.diff(t))) if t.size > 1 else geometry.ping_interval_s
-    t_edges = np.concatenate([t - dt / 2, [t[-1] + dt / 2]])
-    r_edges = np.asarray(geometry.range_edges_m)
-    cmap = cmocean.cm.thermal
-    mesh: Any = None
-    names = sorted(set(commands)) if commands is not None else []
-    palette = [action_colour(n, i) for i, n in enumerate(names)] or ["0.88"]
-    cmd_map = ListedColormap(palette)
-    first_ax = None
-    k = 0
-    for row in rows:
-        ax = fig.add_subplot(gs[k, 0], sharex=first_ax)
-        first_ax = first_ax or ax
-        mesh = ax.pcolormesh(
-            t_edges,
-            r_edges,
-            np.ma.masked_invalid(z[:, row, :].T),
-            cmap=cmap,
-            vmin=lo,
-            vmax=hi,
-            shading="flat",
-            rasterized=True,
-        )
-        ax.set_ylabel(f"{geometry.beams[row].name}\nrange (m)")
-        ax.tick_params(labelbottom=False)
-        k += 1
-        if commands is not None:
-            cax = fig.add_subplot(gs[k, 0], sharex=first_ax)
-            codes = np.array([names.index(c) for c in commands], dtype=float)[None, :]
-            cax.pcolormesh(
-                t_edges,
-                [0.0, 1.0],
-                codes,
-                cmap=cmd_map,
-                vmin=-0.5,
-                vmax=len(names) - 0.5,
-                shading="flat",
-            )
-            cax.set_yticks([])
-            cax.tick_params(labelbottom=False)
-            k += 1
-    last = fig.axes[-1]
-    last.tick_params(labelbottom=True)
-    last.set_xlabel("time (s)")
-    cb_ax = fig.add_subplot(gs[:, 1])
-    fig.colorbar(mesh, cax=cb_ax, label="level (dB re 1 µPa)")
-    if commands is not None:
-        from matplotlib.patches import Patch
 
-        handles = [Patch(color=cmd_map(i), label=n or HELM_LABEL) for i, n in enumerate(names)]
-        fig.legend(
-            handles=handles,
-            loc="lower center",
-            ncol=max(len(names), 1),
-            frameon=False,
-            fontsize="small",
-        )
-    return fig
+
+def _command_colours(names: Sequence[str]) -> Any:
+    """A colour map with one colour per command name (grey when there are none)."""
+    from matplotlib.colors import ListedColormap
+
+    palette = [action_colour(n, i) for i, n in enumerate(names)] or ["0.88"]
+    return ListedColormap(palette)
+
+
+def _command_strip(
+    cax: Any, t_edges: FloatArray, commands: Sequence[str], names: Sequence[str], cmd_map: Any
+) -> None:
+    """The strip under a beam's panel: each ping's command in its colour."""
+    codes = np.array([names.index(c) for c in commands], dtype=float)[None, :]
+    cax.pcolormesh(
+        t_edges,
+        [0.0, 1.0],
+        codes,
+        cmap=cmd_map,
+        vmin=-0.5,
+        vmax=len(names) - 0.5,
+        shading="flat",
+    )
+    cax.set_yticks([])
+    cax.tick_params(labelbottom=False)
+
+
+def _command_legend(fig: Figure, names: Sequence[str], cmd_map: Any) -> None:
+    """The commands' legend under the panels (the helm's for the empty name)."""
+    from matplotlib.patches import Patch
+
+    handles = [Patch(color=cmd_map(i), label=n or HELM_LABEL) for i, n in enumerate(names)]
+    fig.legend(
+        handles=handles,
+        loc="lower center",
+        ncol=max(len(names), 1),
+        frameon=False,
+        fontsize="small",
+    )
 
 
 def plot_level_breakdown(
