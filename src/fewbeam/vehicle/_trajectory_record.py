@@ -174,6 +174,43 @@ def fit_held_manoeuvres(
     (6.0, 1.0)
     """
     where = "fit_held_manoeuvres"
+    flight, acts, tk = _flight(
+        t_s, heading_rad, pitch_rad, speed_mps, action, takeover, sway_mps, heave_mps, yaw_rate_rps
+    )
+    min_s = check_number(min_duration_s, "min_duration_s", where)
+    max_rate = check_number(max_start_rate_rps, "max_start_rate_rps", where)
+    max_pitch = check_number(max_start_pitch_rad, "max_start_pitch_rad", where)
+    held = held_segments(acts, tk, flight.t_s, min_s)
+    segments = _sort_held(held, flight, max_rate, max_pitch)
+    if not segments.turns and not segments.climbs:
+        raise _no_manoeuvre_error(source, len(held), segments, min_s, max_rate, max_pitch)
+    return _fit_segments(segments, source)
+
+
+@dataclass(frozen=True)
+class _Flight:
+    """What the fit reads of a record, per sample: time, course χ, flight-path angle γ, ..."""
+
+    t_s: FloatArray
+    course_rad: FloatArray  # ψ + atan2(v, u)
+    flight_path_rad: FloatArray  # θ − atan2(w, u)
+    speed_mps: FloatArray  # u
+    yaw_rate_rps: FloatArray  # r, NaN where missing
+
+
+def _flight(
+    t_s: npt.ArrayLike,
+    heading_rad: npt.ArrayLike,
+    pitch_rad: npt.ArrayLike,
+    speed_mps: npt.ArrayLike,
+    action: Sequence[str],
+    takeover: npt.ArrayLike,
+    sway_mps: npt.ArrayLike | None,
+    heave_mps: npt.ArrayLike | None,
+    yaw_rate_rps: npt.ArrayLike | None,
+) -> tuple[_Flight, tuple[str, ...], npt.NDArray[np.bool_]]:
+    """The record's flight, actions and takeover flags, checked (:func:`fit_held_manoeuvres`)."""
+    where = "fit_held_manoeuvres"
     t = np.asarray(t_s, dtype=np.float64)
     if t.ndim != 1 or t.size == 0 or not np.isfinite(t).all() or np.any(np.diff(t) <= 0):
         raise InputError(f"{where}: t_s must be a non-empty, finite, increasing 1-D array")
@@ -188,167 +225,234 @@ def fit_held_manoeuvres(
     tk = np.asarray(takeover, dtype=bool)
     if len(acts) != n or tk.shape != (n,):
         raise InputError(f"{where}: action and takeover must have {n} entries, like t_s")
-    min_s = check_number(min_duration_s, "min_duration_s", where)
     u_safe = np.where(u > 0.0, u, np.nan)
     course = psi + np.arctan2(v, u_safe)
     gamma = theta - np.arctan2(w, u_safe)
-    max_rate = check_number(max_start_rate_rps, "max_start_rate_rps", where)
-    max_pitch = check_number(max_start_pitch_rad, "max_start_pitch_rad", where)
-    turns: list[Segment] = []
-    climbs: list[Segment] = []
-    holds: list[tuple[Segment, Segment]] = []
-    speeds: list[FloatArray] = []
-    n_missing = n_unsteady = 0
-    held = held_segments(acts, tk, t, min_s)
+    return _Flight(t, course, gamma, u, r), acts, tk
+
+
+@dataclass
+class _HeldSegments:
+    """The held segments by kind (mirrored onto ``right`` and ``up``), and those left out."""
+
+    turns: list[Segment] = field(default_factory=list)
+    climbs: list[Segment] = field(default_factory=list)
+    holds: list[tuple[Segment, Segment]] = field(default_factory=list)
+    speeds: list[FloatArray] = field(default_factory=list)
+    n_missing: int = 0  # with missing navigation
+    n_unsteady: int = 0  # starting in another manoeuvre
+
+
+def _start_rates(flight: _Flight, i: int) -> tuple[float, float]:
+    """Course and flight-path rates at sample ``i`` (the yaw rate, else backward differences)."""
+    course, gamma, t = flight.course_rad, flight.flight_path_rad, flight.t_s
+    back = i > 0 and math.isfinite(course[i - 1]) and math.isfinite(gamma[i - 1])
+    dt_back = float(t[i] - t[i - 1]) if i > 0 else 1.0
+    if math.isfinite(flight.yaw_rate_rps[i]):
+        rate0 = float(flight.yaw_rate_rps[i])
+    else:
+        rate0 = float(wrap_angle_rad(course[i] - course[i - 1]) / dt_back) if back else 0.0
+    climb0 = float(gamma[i] - gamma[i - 1]) / dt_back if back else 0.0
+    return rate0, climb0
+
+
+def _sort_held(
+    held: Sequence[tuple[str, int, int]], flight: _Flight, max_rate: float, max_pitch: float
+) -> _HeldSegments:
+    """Each held turn, climb and ``straight`` that starts from steady flight, as a segment."""
+    out = _HeldSegments()
+    course, gamma, t = flight.course_rad, flight.flight_path_rad, flight.t_s
     for name, i, j in held:
         sl = slice(i, j + 1)
         if name not in _TURNS and name not in _CLIMBS and name != "straight":
             continue
         if not (np.isfinite(course[sl]).all() and np.isfinite(gamma[sl]).all()):
-            n_missing += 1
+            out.n_missing += 1
             continue
         tt = t[sl] - t[i]
         chi = np.unwrap(course[sl]) - course[i]
         gam = gamma[sl] - gamma[i]
-        back = i > 0 and math.isfinite(course[i - 1]) and math.isfinite(gamma[i - 1])
-        dt_back = float(t[i] - t[i - 1]) if i > 0 else 1.0
-        if math.isfinite(r[i]):
-            rate0 = float(r[i])
-        else:
-            rate0 = float(wrap_angle_rad(course[i] - course[i - 1]) / dt_back) if back else 0.0
-        climb0 = float(gamma[i] - gamma[i - 1]) / dt_back if back else 0.0
+        rate0, climb0 = _start_rates(flight, i)
         # The model starts from steady flight (a first-order lag has no other state), so
         # a segment that starts in the middle of another manoeuvre is left out.
         turn_steady = abs(rate0) <= max_rate
         climb_steady = abs(climb0) <= max_rate and abs(float(gamma[i])) <= max_pitch
         if name in _TURNS and turn_steady:
             sign = _TURNS[name]
-            turns.append(Segment(tt, sign * chi, sign * rate0))
+            out.turns.append(Segment(tt, sign * chi, sign * rate0))
         elif name in _CLIMBS and climb_steady:
-            climbs.append(Segment(tt, _CLIMBS[name] * gam))
+            out.climbs.append(Segment(tt, _CLIMBS[name] * gam))
         elif name == "straight" and turn_steady and climb_steady:
-            holds.append((Segment(tt, chi, rate0), Segment(tt, gam)))
+            out.holds.append((Segment(tt, chi, rate0), Segment(tt, gam)))
         else:
-            n_unsteady += 1
+            out.n_unsteady += 1
             continue
-        speeds.append(u[sl])
-    if not turns and not climbs:
-        found = [f"{len(held)} action(s) held at least {min_s:g} s"]
-        if holds:
-            found.append(f"{len(holds)} of them 'straight'")
-        if n_unsteady:
-            found.append(
-                f"{n_unsteady} starting in another manoeuvre (rate above "
-                f"{math.degrees(max_rate):g} deg/s or climb angle above "
-                f"{math.degrees(max_pitch):g} deg)"
-            )
-        if n_missing:
-            found.append(f"{n_missing} with missing navigation")
-        raise InputError(
-            f"{source}: no held manoeuvre to fit a trajectory model from: needs a 'left' or "
-            f"'right' turn, or an 'up' or 'down' climb, held at least {min_s:g} s from "
-            f"steady flight while the avoider had control; found {', '.join(found)}"
-        )
-    return _fit_segments(turns, climbs, holds, np.concatenate(speeds), source)
+        out.speeds.append(flight.speed_mps[sl])
+    return out
 
 
-def _fit_segments(
-    turns: list[Segment],
-    climbs: list[Segment],
-    holds: list[tuple[Segment, Segment]],
-    speeds: FloatArray,
+def _no_manoeuvre_error(
     source: str,
-) -> TrajectoryFit:
-    default = TrajectoryModel()
-    values: dict[str, float] = {}
-    notes: dict[str, str] = {}
+    n_held: int,
+    segments: _HeldSegments,
+    min_s: float,
+    max_rate: float,
+    max_pitch: float,
+) -> InputError:
+    """The error for a record with no turn and no climb to fit: what it had instead."""
+    found = [f"{n_held} action(s) held at least {min_s:g} s"]
+    if segments.holds:
+        found.append(f"{len(segments.holds)} of them 'straight'")
+    if segments.n_unsteady:
+        found.append(
+            f"{segments.n_unsteady} starting in another manoeuvre (rate above "
+            f"{math.degrees(max_rate):g} deg/s or climb angle above "
+            f"{math.degrees(max_pitch):g} deg)"
+        )
+    if segments.n_missing:
+        found.append(f"{segments.n_missing} with missing navigation")
+    return InputError(
+        f"{source}: no held manoeuvre to fit a trajectory model from: needs a 'left' or "
+        f"'right' turn, or an 'up' or 'down' climb, held at least {min_s:g} s from "
+        f"steady flight while the avoider had control; found {', '.join(found)}"
+    )
 
-    def duration(segs: Sequence[Segment]) -> float:
-        return float(sum(s.t_s[-1] for s in segs))
 
-    def spread(per: FloatArray, name: str, what: str) -> None:
+@dataclass
+class _Fitted:
+    """The model fields one kind of segment gave: values, how each was obtained, the RMS.
+
+    ``problem`` says why segments there were did not identify the model (``None`` when
+    they did, or when there were none).
+    """
+
+    values: dict[str, float] = field(default_factory=dict)
+    notes: dict[str, str] = field(default_factory=dict)
+    fitted: bool = False
+    rms_rad: float = math.nan
+    problem: str | None = None
+
+    def spread(self, per: FloatArray, name: str, what: str) -> None:
+        """The sample std of the per-segment commands ``per``, from two segments or more."""
         if len(per) >= 2:
-            values[name] = float(np.std(per, ddof=1))
-            notes[name] = f"std of {len(per)} {what} segments"
+            self.values[name] = float(np.std(per, ddof=1))
+            self.notes[name] = f"std of {len(per)} {what} segments"
         else:
-            notes[name] = f"default: one {what} segment gives no spread"
+            self.notes[name] = f"default: one {what} segment gives no spread"
 
-    course_rms = flight_rms = math.nan
-    problems: list[str] = []
+    def default(self, names: Sequence[str], why: str) -> None:
+        """Leave ``names`` at the model's defaults, saying why."""
+        for name in names:
+            self.notes[name] = f"default: {why}"
 
-    def identified(segs: Sequence[Segment], tau: float, command: float, what: str) -> bool:
-        longest = max(float(s.t_s[-1]) for s in segs)
-        if tau > 0.5 * longest or not 0.0 < command < MAX_PITCH_RAD * 0.999:
-            problems.append(
-                f"{what}: fitted lag {tau:.3g} s for a longest segment of {longest:.3g} s"
-            )
-            return False
-        return True
 
-    r_c, tau_y = default.turn_rate_rps, default.yaw_tau_s
-    fitted_turn = False
+def _duration_s(segments: Sequence[Segment]) -> float:
+    """The segments' total duration (s)."""
+    return float(sum(s.t_s[-1] for s in segments))
+
+
+def _unidentified(segments: Sequence[Segment], tau: float, command: float, what: str) -> str | None:
+    """Why a fitted lag and command are not identified by the segments, or ``None``."""
+    longest = max(float(s.t_s[-1]) for s in segments)
+    if tau > 0.5 * longest or not 0.0 < command < MAX_PITCH_RAD * 0.999:
+        return f"{what}: fitted lag {tau:.3g} s for a longest segment of {longest:.3g} s"
+    return None
+
+
+def _fit_turns(turns: Sequence[Segment], source: str) -> _Fitted:
+    """The turn rate, yaw lag and turn-rate spread, from the (mirrored) turns."""
+    out = _Fitted()
     if turns:
         r_fit, tau_fit, per_r, rms = fit_yaw(turns)
-        fitted_turn = identified(turns, tau_fit, min(r_fit, 1.0), "turns")
-        if fitted_turn:
-            r_c, tau_y, course_rms = r_fit, tau_fit, rms
-            values["turn_rate_rps"], values["yaw_tau_s"] = r_c, tau_y
-            what = f"{len(turns)} turn segment(s), {duration(turns):.1f} s"
-            notes["turn_rate_rps"] = notes["yaw_tau_s"] = f"fitted to {what}"
-            spread(per_r, "turn_rate_std_rps", "turn")
-    if not fitted_turn:
-        why = "turns too short to fit" if turns else f"no held turn in {source}"
-        for name in ("turn_rate_rps", "yaw_tau_s", "turn_rate_std_rps"):
-            notes[name] = f"default: {why}"
-    u_mean = float(np.nanmean(speeds))
-    cap = max(r_c, peak_rate_rps(climbs))
-    values["min_turn_radius_m"] = u_mean / cap
-    notes["min_turn_radius_m"] = f"mean speed {u_mean:.3g} m/s / the larger of turn and climb rates"
-    tau_p = default.pitch_tau_s
-    fitted_climb = False
+        out.problem = _unidentified(turns, tau_fit, min(r_fit, 1.0), "turns")
+        if out.problem is None:
+            out.fitted, out.rms_rad = True, rms
+            out.values["turn_rate_rps"], out.values["yaw_tau_s"] = r_fit, tau_fit
+            what = f"{len(turns)} turn segment(s), {_duration_s(turns):.1f} s"
+            out.notes["turn_rate_rps"] = out.notes["yaw_tau_s"] = f"fitted to {what}"
+            out.spread(per_r, "turn_rate_std_rps", "turn")
+            return out
+    why = "turns too short to fit" if turns else f"no held turn in {source}"
+    out.default(("turn_rate_rps", "yaw_tau_s", "turn_rate_std_rps"), why)
+    return out
+
+
+def _fit_climbs(climbs: Sequence[Segment], cap: float, source: str) -> _Fitted:
+    """The climb angle, pitch lag and climb-angle spread, from the (mirrored) climbs."""
+    out = _Fitted()
     if climbs:
         th_fit, tau_fit, per_th, rms = fit_pitch(climbs, cap)
-        fitted_climb = identified(climbs, tau_fit, th_fit, "climbs")
-        if fitted_climb:
-            tau_p, flight_rms = tau_fit, rms
-            values["pitch_rad"], values["pitch_tau_s"] = th_fit, tau_p
-            what = f"{len(climbs)} climb segment(s), {duration(climbs):.1f} s"
-            notes["pitch_rad"] = notes["pitch_tau_s"] = f"fitted to {what}"
-            spread(per_th, "pitch_std_rad", "climb")
-    if not fitted_climb:
-        why = "climbs too short to fit" if climbs else f"no held climb in {source}"
-        for name in ("pitch_rad", "pitch_tau_s", "pitch_std_rad"):
-            notes[name] = f"default: {why}"
-    if not fitted_turn and not fitted_climb:
+        out.problem = _unidentified(climbs, tau_fit, th_fit, "climbs")
+        if out.problem is None:
+            out.fitted, out.rms_rad = True, rms
+            out.values["pitch_rad"], out.values["pitch_tau_s"] = th_fit, tau_fit
+            what = f"{len(climbs)} climb segment(s), {_duration_s(climbs):.1f} s"
+            out.notes["pitch_rad"] = out.notes["pitch_tau_s"] = f"fitted to {what}"
+            out.spread(per_th, "pitch_std_rad", "climb")
+            return out
+    why = "climbs too short to fit" if climbs else f"no held climb in {source}"
+    out.default(("pitch_rad", "pitch_tau_s", "pitch_std_rad"), why)
+    return out
+
+
+def _fit_holds(
+    holds: Sequence[tuple[Segment, Segment]], tau_y: float, tau_p: float, cap: float, source: str
+) -> _Fitted:
+    """The heading- and depth-keeping spreads: RMS commands of the ``straight`` holds."""
+    out = _Fitted()
+    names = ("hold_yaw_rate_std_rps", "hold_pitch_std_rad")
+    if not holds:
+        out.default(names, f"no held 'straight' in {source}")
+        return out
+    hr = [fit_yaw([c], tau_y)[0] for c, _ in holds]
+    hth = [pitch_command([g], tau_p, cap) for _, g in holds]
+    out.values[names[0]] = float(np.sqrt(np.mean(np.square(hr))))
+    out.values[names[1]] = float(np.sqrt(np.mean(np.square(hth))))
+    out.notes[names[0]] = out.notes[names[1]] = f"RMS of {len(holds)} held 'straight' segment(s)"
+    return out
+
+
+def _fit_segments(segments: _HeldSegments, source: str) -> TrajectoryFit:
+    """The model from the sorted segments: turns, then the rate cap, climbs, holds, speed."""
+    turns, climbs, holds = segments.turns, segments.climbs, segments.holds
+    speeds = np.concatenate(segments.speeds)
+    default = TrajectoryModel()
+    turn = _fit_turns(turns, source)
+    r_c = turn.values.get("turn_rate_rps", default.turn_rate_rps)
+    tau_y = turn.values.get("yaw_tau_s", default.yaw_tau_s)
+    u_mean = float(np.nanmean(speeds))
+    cap = max(r_c, peak_rate_rps(climbs))
+    radius = _Fitted(
+        {"min_turn_radius_m": u_mean / cap},
+        {"min_turn_radius_m": f"mean speed {u_mean:.3g} m/s / the larger of turn and climb rates"},
+    )
+    climb = _fit_climbs(climbs, cap, source)
+    if not turn.fitted and not climb.fitted:
+        problems = [p for p in (turn.problem, climb.problem) if p is not None]
         raise InputError(
             f"{source}: the held manoeuvres are too short to fit a trajectory model from "
             f"({'; '.join(problems)}): a first-order lag needs a segment at least twice "
             "as long as the lag"
         )
-    if holds:
-        hr = [fit_yaw([c], tau_y)[0] for c, _ in holds]
-        hth = [pitch_command([g], tau_p, cap) for _, g in holds]
-        values["hold_yaw_rate_std_rps"] = float(np.sqrt(np.mean(np.square(hr))))
-        values["hold_pitch_std_rad"] = float(np.sqrt(np.mean(np.square(hth))))
-        notes["hold_yaw_rate_std_rps"] = notes["hold_pitch_std_rad"] = (
-            f"RMS of {len(holds)} held 'straight' segment(s)"
-        )
-    else:
-        for name in ("hold_yaw_rate_std_rps", "hold_pitch_std_rad"):
-            notes[name] = f"default: no held 'straight' in {source}"
-    values["speed_rel_std"] = min(float(np.nanstd(speeds) / u_mean), 0.99)
-    notes["speed_rel_std"] = f"relative std of the speed over {speeds.size} held samples"
-    for name in ("min_control_speed_mps", "full_control_speed_mps"):
-        notes[name] = "default: not identifiable at one speed"
+    tau_p = climb.values.get("pitch_tau_s", default.pitch_tau_s)
+    hold = _fit_holds(holds, tau_y, tau_p, cap, source)
+    speed = _Fitted(
+        {"speed_rel_std": min(float(np.nanstd(speeds) / u_mean), 0.99)},
+        {"speed_rel_std": f"relative std of the speed over {speeds.size} held samples"},
+    )
+    speed.default(
+        ("min_control_speed_mps", "full_control_speed_mps"), "not identifiable at one speed"
+    )
+    parts = (turn, radius, climb, hold, speed)
     return TrajectoryFit(
-        model=TrajectoryModel(**values),
-        notes=MappingProxyType(notes),
+        model=TrajectoryModel(**{k: v for p in parts for k, v in p.values.items()}),
+        notes=MappingProxyType({k: v for p in parts for k, v in p.notes.items()}),
         n_turns=len(turns),
         n_climbs=len(climbs),
         n_holds=len(holds),
-        turn_s=duration(turns),
-        climb_s=duration(climbs),
-        hold_s=duration([c for c, _ in holds]),
-        course_rms_rad=course_rms,
-        flight_path_rms_rad=flight_rms,
+        turn_s=_duration_s(turns),
+        climb_s=_duration_s(climbs),
+        hold_s=_duration_s([c for c, _ in holds]),
+        course_rms_rad=turn.rms_rad,
+        flight_path_rms_rad=climb.rms_rad,
     )
