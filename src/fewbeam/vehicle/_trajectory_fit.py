@@ -27,7 +27,8 @@ from __future__ import annotations
 
 import functools
 import math
-from collections.abc import Hashable
+from collections.abc import Callable, Hashable
+from dataclasses import dataclass
 
 import numpy as np
 import numpy.typing as npt
@@ -204,44 +205,23 @@ def _derive(
             seed=seed,
         )
 
-    nominal = fly(speed, ("right", "up"), None if known or not seeds else seeds[0])
-    turn, climb = _turn_segment(nominal["right"]), _climb_segment(nominal["up"])
-    r_c, tau_yaw, _, _ = fit_yaw([turn])
-    if r_c <= 0.0:
-        raise InputError(
-            "trajectory_model_from_vehicle: the vehicle did not turn to starboard under "
-            f"'right' at {speed:g} m/s (fitted course rate {math.degrees(r_c):.3g} deg/s)"
-        )
+    nominal_seed = None if known or not seeds else seeds[0]
+    nominal = fly(speed, ("right", "up"), nominal_seed)
+    r_c, tau_yaw, theta_c, tau_pitch, cap = _fit_nominal(nominal, speed)
     u_flown = float(nominal["right"].surge_mps[0])
-    cap = max(r_c, peak_rate_rps([climb]))
-    theta_c, tau_pitch, _, _ = fit_pitch([climb], cap)
-    if theta_c <= 0.0:
-        raise InputError(
-            f"trajectory_model_from_vehicle: the vehicle did not climb under 'up' at {speed:g} m/s"
-        )
     var_r = var_th = var_u = 0.0
     if delta > 0.0:
-        rates, pitches = [], []
-        for f in (1.0 - delta, 1.0 + delta):
-            resp = fly(speed * f, ("right", "up"), None if known or not seeds else seeds[0])
-            rates.append(fit_yaw([_turn_segment(resp["right"])], tau_yaw)[0])
-            pitches.append(fit_pitch([_climb_segment(resp["up"])], cap * f, tau_pitch)[0])
-        var_r += (0.5 * (rates[1] - rates[0])) ** 2
-        var_th += (0.5 * (pitches[1] - pitches[0])) ** 2
+        dr, dth = _speed_variances(fly, speed, delta, nominal_seed, tau_yaw, tau_pitch, cap)
+        var_r += dr
+        var_th += dth
         var_u += delta**2
     hold_r = hold_th = 0.0
     if len(seeds) >= 2:
-        runs = [fly(speed, ("straight", "right", "up"), s) for s in seeds]
-        r_i = [fit_yaw([_turn_segment(r["right"])], tau_yaw)[0] for r in runs]
-        th_i = [fit_pitch([_climb_segment(r["up"])], cap, tau_pitch)[0] for r in runs]
-        hr_i = [fit_yaw([_turn_segment(r["straight"])], tau_yaw)[0] for r in runs]
-        hth_i = [pitch_command([_climb_segment(r["straight"])], tau_pitch, cap) for r in runs]
-        f_i = np.array([r["straight"].mean_speed_mps / u_flown for r in runs])
-        var_r += float(np.var(r_i, ddof=1))
-        var_th += float(np.var(th_i, ddof=1))
-        var_u += float(np.mean((f_i - 1.0) ** 2))
-        hold_r = float(np.sqrt(np.mean(np.square(hr_i))))
-        hold_th = float(np.sqrt(np.mean(np.square(hth_i))))
+        noise = _noise_spreads(fly, speed, seeds, tau_yaw, tau_pitch, cap, u_flown)
+        var_r += noise.var_rate
+        var_th += noise.var_pitch
+        var_u += noise.var_speed
+        hold_r, hold_th = noise.hold_rate_rps, noise.hold_pitch_rad
     authority: dict[str, float] = {}
     if isinstance(vehicle, KinematicVehicle):
         authority = {
@@ -260,6 +240,84 @@ def _derive(
         speed_rel_std=min(math.sqrt(var_u), 0.99),
         min_turn_radius_m=u_flown / cap,
         **authority,
+    )
+
+
+#: Flies a fresh copy of the vehicle: ``(speed, actions, seed) -> {action: response}``.
+_Fly = Callable[[float, tuple[str, ...], int | None], dict[str, StepResponse]]
+
+
+def _fit_nominal(
+    nominal: dict[str, StepResponse], speed: float
+) -> tuple[float, float, float, float, float]:
+    """``(r_c, τ_ψ, θ_c, τ_θ, cap)`` fitted to the nominal ``right`` and ``up`` responses."""
+    turn, climb = _turn_segment(nominal["right"]), _climb_segment(nominal["up"])
+    r_c, tau_yaw, _, _ = fit_yaw([turn])
+    if r_c <= 0.0:
+        raise InputError(
+            "trajectory_model_from_vehicle: the vehicle did not turn to starboard under "
+            f"'right' at {speed:g} m/s (fitted course rate {math.degrees(r_c):.3g} deg/s)"
+        )
+    cap = max(r_c, peak_rate_rps([climb]))
+    theta_c, tau_pitch, _, _ = fit_pitch([climb], cap)
+    if theta_c <= 0.0:
+        raise InputError(
+            f"trajectory_model_from_vehicle: the vehicle did not climb under 'up' at {speed:g} m/s"
+        )
+    return r_c, tau_yaw, theta_c, tau_pitch, cap
+
+
+def _speed_variances(
+    fly: _Fly,
+    speed: float,
+    delta: float,
+    seed: int | None,
+    tau_yaw: float,
+    tau_pitch: float,
+    cap: float,
+) -> tuple[float, float]:
+    """Variances of the turn rate and the climb angle for a ±``delta`` change of speed."""
+    rates, pitches = [], []
+    for f in (1.0 - delta, 1.0 + delta):
+        resp = fly(speed * f, ("right", "up"), seed)
+        rates.append(fit_yaw([_turn_segment(resp["right"])], tau_yaw)[0])
+        pitches.append(fit_pitch([_climb_segment(resp["up"])], cap * f, tau_pitch)[0])
+    return (0.5 * (rates[1] - rates[0])) ** 2, (0.5 * (pitches[1] - pitches[0])) ** 2
+
+
+@dataclass(frozen=True)
+class _NoiseSpreads:
+    """What the vehicle's process noise does to the fitted commands, over seeded repeats."""
+
+    var_rate: float  # of the turn rate ((rad/s)²)
+    var_pitch: float  # of the climb angle (rad²)
+    var_speed: float  # of the speed factor
+    hold_rate_rps: float  # RMS heading-keeping rate of `straight`
+    hold_pitch_rad: float  # RMS depth-keeping climb angle of `straight`
+
+
+def _noise_spreads(
+    fly: _Fly,
+    speed: float,
+    seeds: tuple[int, ...],
+    tau_yaw: float,
+    tau_pitch: float,
+    cap: float,
+    u_flown: float,
+) -> _NoiseSpreads:
+    """The commands fitted to one ``straight``, ``right`` and ``up`` per seed, and spreads."""
+    runs = [fly(speed, ("straight", "right", "up"), s) for s in seeds]
+    r_i = [fit_yaw([_turn_segment(r["right"])], tau_yaw)[0] for r in runs]
+    th_i = [fit_pitch([_climb_segment(r["up"])], cap, tau_pitch)[0] for r in runs]
+    hr_i = [fit_yaw([_turn_segment(r["straight"])], tau_yaw)[0] for r in runs]
+    hth_i = [pitch_command([_climb_segment(r["straight"])], tau_pitch, cap) for r in runs]
+    f_i = np.array([r["straight"].mean_speed_mps / u_flown for r in runs])
+    return _NoiseSpreads(
+        var_rate=float(np.var(r_i, ddof=1)),
+        var_pitch=float(np.var(th_i, ddof=1)),
+        var_speed=float(np.mean((f_i - 1.0) ** 2)),
+        hold_rate_rps=float(np.sqrt(np.mean(np.square(hr_i)))),
+        hold_pitch_rad=float(np.sqrt(np.mean(np.square(hth_i)))),
     )
 
 
