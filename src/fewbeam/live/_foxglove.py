@@ -31,7 +31,7 @@ from __future__ import annotations
 import math
 import time
 import warnings
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -297,6 +297,68 @@ def map_cell_size_m(geometry: SonarGeometry, cell_m: float | None) -> float:
     return max(geometry.bin_length_m, geometry.max_range_m / _MAP_RANGE_CELLS)
 
 
+def _echogram_channels(
+    fox_context: foxglove.Context,
+    g: SonarGeometry,
+    options: _LiveViewConfig,
+    metadata: Mapping[str, str],
+) -> list[RawImageChannel]:
+    """One ``RawImage`` channel per beam, its metadata saying how to read the image."""
+    return [
+        RawImageChannel(
+            f"{TOPIC_ECHOGRAM}/{name}",
+            context=fox_context,
+            metadata={
+                **metadata,
+                "beam": name,
+                "encoding": "rgb8",
+                "rows": f"{g.n_bins} range bins, 0 to {g.max_range_m:g} m, near at the top",
+                "columns": f"the last {options.echogram_pings} pings, newest at the right",
+                "colour_map": "cmocean thermal; black = no level",
+            },
+        )
+        for name in g.beam_names
+    ]
+
+
+def _risk_schema(action_names: Sequence[str]) -> dict[str, Any]:
+    """The JSON schema of ``/fewbeam/risk``: ``P(collision | action)`` per action."""
+    return {
+        "title": "fewbeam.Risk",
+        "type": "object",
+        "description": "P(collision | action) per action; null when not finite",
+        "properties": {a: _NUMBER_OR_NULL for a in action_names},
+    }
+
+
+#: The JSON schema of ``/fewbeam/decision``.
+_DECISION_SCHEMA: dict[str, Any] = {
+    "title": "fewbeam.Decision",
+    "type": "object",
+    "properties": {
+        "t_s": {"type": "number"},
+        "action": {"type": "string"},
+        "in_control": {"type": "boolean"},
+        "takeover": {"type": ["boolean", "null"]},
+        "best_action": {"type": ["string", "null"]},
+        "plan_collision_probability": _NUMBER_OR_NULL,
+        "health_flags": {"type": "integer"},
+        "health": {"type": "array", "items": {"type": "string"}},
+        "live_flags": {"type": "integer"},
+        "live": {"type": "array", "items": {"type": "string"}},
+        "latency_s": _NUMBER_OR_NULL,
+        "setpoints": {
+            "type": ["object", "null"],
+            "properties": {
+                "heading_rad": {"type": "number"},
+                "depth_m": {"type": "number"},
+                "speed_mps": {"type": "number"},
+            },
+        },
+    },
+}
+
+
 # ------------------------------------------------------------------- the view
 class LiveView:
     """The live view's channels on one Foxglove context, and what an output becomes.
@@ -341,21 +403,7 @@ class LiveView:
             "vertical": _SlicePlane("vertical", el, g.range_edges_m, cell),
         }
         meta_common = {"run": context.name}
-        self._echo_channels = [
-            RawImageChannel(
-                f"{TOPIC_ECHOGRAM}/{name}",
-                context=fox_context,
-                metadata={
-                    **meta_common,
-                    "beam": name,
-                    "encoding": "rgb8",
-                    "rows": f"{g.n_bins} range bins, 0 to {g.max_range_m:g} m, near at the top",
-                    "columns": f"the last {options.echogram_pings} pings, newest at the right",
-                    "colour_map": "cmocean thermal; black = no level",
-                },
-            )
-            for name in g.beam_names
-        ]
+        self._echo_channels = _echogram_channels(fox_context, g, options, meta_common)
         self._map_channels = {
             k: GridChannel(
                 f"{TOPIC_MAP}/{k}",
@@ -364,45 +412,11 @@ class LiveView:
             )
             for k in self._planes
         }
-        actions = {a: _NUMBER_OR_NULL for a in context.action_names}
         self._risk = foxglove.Channel(
-            TOPIC_RISK,
-            schema={
-                "title": "fewbeam.Risk",
-                "type": "object",
-                "description": "P(collision | action) per action; null when not finite",
-                "properties": actions,
-            },
-            context=fox_context,
+            TOPIC_RISK, schema=_risk_schema(context.action_names), context=fox_context
         )
         self._decision = foxglove.Channel(
-            TOPIC_DECISION,
-            schema={
-                "title": "fewbeam.Decision",
-                "type": "object",
-                "properties": {
-                    "t_s": {"type": "number"},
-                    "action": {"type": "string"},
-                    "in_control": {"type": "boolean"},
-                    "takeover": {"type": ["boolean", "null"]},
-                    "best_action": {"type": ["string", "null"]},
-                    "plan_collision_probability": _NUMBER_OR_NULL,
-                    "health_flags": {"type": "integer"},
-                    "health": {"type": "array", "items": {"type": "string"}},
-                    "live_flags": {"type": "integer"},
-                    "live": {"type": "array", "items": {"type": "string"}},
-                    "latency_s": _NUMBER_OR_NULL,
-                    "setpoints": {
-                        "type": ["object", "null"],
-                        "properties": {
-                            "heading_rad": {"type": "number"},
-                            "depth_m": {"type": "number"},
-                            "speed_mps": {"type": "number"},
-                        },
-                    },
-                },
-            },
-            context=fox_context,
+            TOPIC_DECISION, schema=_DECISION_SCHEMA, context=fox_context
         )
         self._log = LogChannel(TOPIC_LOG, context=fox_context)
         self._pose = PoseInFrameChannel(TOPIC_POSE, context=fox_context)
