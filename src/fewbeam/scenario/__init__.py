@@ -2,7 +2,8 @@
 and the metrics of a run. Needs the ``tools`` extra for configuration files and outputs.
 
 :func:`load_scenario` reads and validates a TOML scenario (a path or the name of a shipped
-one), :func:`run_scenario` runs it and writes ``run.nc``, figures and ``summary.json``.
+one), :func:`run_scenario` runs it and writes ``run.nc`` and ``summary.json``, and the figures
+of the function handed in (:class:`RunFigures`, e.g. :func:`fewbeam.plots.run_figures`).
 The pieces are public too: :func:`build_run_setup` turns a scenario into a
 :class:`RunSetup`, :func:`run_closed_loop` runs that into a :class:`RunRecord`, and
 :func:`run_metrics` measures a record.
