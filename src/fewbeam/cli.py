@@ -206,11 +206,12 @@ def cmd_run(scenario: str, out: Path | None, sets: Sequence[str], *, quiet: bool
 
     sc = load_scenario(scenario, overrides=parse_overrides(sets))
     with _entry_point("run"):
+        from fewbeam.plots import run_figures
         from fewbeam.scenario import run_scenario
 
     out_dir = out if out is not None else Path("runs") / sc.scenario.name
     if quiet or not sys.stderr.isatty():
-        result = run_scenario(sc, out_dir)
+        result = run_scenario(sc, out_dir, figures=run_figures)
     else:
         with Progress(
             TextColumn(f"[bold]{sc.scenario.name}"),
@@ -225,7 +226,7 @@ def cmd_run(scenario: str, out: Path | None, sets: Sequence[str], *, quiet: bool
             def progress(fraction: float) -> None:
                 bar.update(task, completed=min(max(float(fraction), 0.0), 1.0))
 
-            result = run_scenario(sc, out_dir, progress=progress)
+            result = run_scenario(sc, out_dir, progress=progress, figures=run_figures)
     _print_summary(result, out_dir)
     return EXIT_OK
 

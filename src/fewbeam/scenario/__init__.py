@@ -2,7 +2,8 @@
 and the metrics of a run. Needs the ``tools`` extra for configuration files and outputs.
 
 :func:`load_scenario` reads and validates a TOML scenario (a path or the name of a shipped
-one), :func:`run_scenario` runs it and writes ``run.nc``, figures and ``summary.json``.
+one), :func:`run_scenario` runs it and writes ``run.nc`` and ``summary.json``, and the figures
+of the function handed in (:class:`RunFigures`, e.g. :func:`fewbeam.plots.run_figures`).
 The pieces are public too: :func:`build_run_setup` turns a scenario into a
 :class:`RunSetup`, :func:`run_closed_loop` runs that into a :class:`RunRecord`, and
 :func:`run_metrics` measures a record.
@@ -39,6 +40,7 @@ from fewbeam.scenario._config_load import (
     scenario_to_dict,
     shipped_scenario_names,
 )
+from fewbeam.scenario._figures import RunFigures
 from fewbeam.scenario._metrics import in_corridor, path_deviation_m, run_metrics
 from fewbeam.scenario._output import record_to_run_log, settings_json, write_run_outputs
 from fewbeam.scenario._run import run_scenario
@@ -52,6 +54,7 @@ __all__ = [
     "HelmConfig",
     "KinematicVehicleConfig",
     "NavigationNoise",
+    "RunFigures",
     "RunRecord",
     "RunSetup",
     "Scenario",
