@@ -203,6 +203,12 @@ def _with(kind: str, **kw: object) -> DecisionMaker:
 def test_raising_c1_never_makes_the_chosen_action_riskier(
     kind: str, seed: int, c1: float, factor: float, yaw: float
 ) -> None:
+    """Up to the tie band: the chosen P rises by at most tie_tolerance (f + 1) / (f - 1).
+
+    With a the choice at C1 and b at f C1, both within tie_tolerance C1 (resp. f C1) of
+    their minimum loss, R = o + C1 P gives (f - 1) C1 (P_b - P_a) <= tol C1 (f + 1).
+    Without ties (tol = 0) this is the plain argmin's monotonicity.
+    """
     maps = tuple(_random_maps(kind, seed))
     lo = _with(kind, collision_cost_c1=c1)
     hi = _with(kind, collision_cost_c1=c1 * factor)
@@ -211,7 +217,22 @@ def test_raising_c1_never_makes_the_chosen_action_riskier(
     r_lo, r_hi = lo.choose(maps, SPEED, (yaw, 0.0)), hi.choose(maps, SPEED, (yaw, 0.0))
     p_lo = r_lo.collision_probability[r_lo.best_action]
     p_hi = r_hi.collision_probability[r_hi.best_action]
-    assert p_hi <= p_lo + 1e-12
+    band = lo.config.tie_tolerance * (factor + 1.0) / (factor - 1.0)
+    assert p_hi <= p_lo + band + 1e-12
+
+
+@pytest.mark.parametrize("kind", KINDS)
+def test_raising_c1_never_makes_the_chosen_action_riskier_without_ties(kind: str) -> None:
+    """With no tie band the argmin's chosen P never rises with C1 (the found case included)."""
+    cases = [(528, 5.0, 10.0, 0.890625), *((s, 5.0, 10.0, 0.3) for s in range(20))]
+    for seed, c1, factor, yaw in cases:
+        maps = tuple(_random_maps(kind, seed))
+        lo = _with(kind, collision_cost_c1=c1, tie_tolerance=0.0)
+        hi = _with(kind, collision_cost_c1=c1 * factor, tie_tolerance=0.0)
+        r_lo, r_hi = lo.choose(maps, SPEED, (yaw, 0.0)), hi.choose(maps, SPEED, (yaw, 0.0))
+        p_lo = r_lo.collision_probability[r_lo.best_action]
+        p_hi = r_hi.collision_probability[r_hi.best_action]
+        assert p_hi <= p_lo + 1e-12, (seed, yaw)
 
 
 @settings(max_examples=15, deadline=None)
