@@ -10,7 +10,8 @@ MINSTAMP := $(MINVENV)/.fewbeam-installed
 CORE_TESTS := tests/core
 CORE_SRC := src/fewbeam/acoustics src/fewbeam/sonar src/fewbeam/map src/fewbeam/measurement \
             src/fewbeam/motion src/fewbeam/decision src/fewbeam/avoider.py src/fewbeam/navigation.py \
-            src/fewbeam/units.py src/fewbeam/errors.py src/fewbeam/health.py src/fewbeam/checks.py src/fewbeam/rotation.py src/fewbeam/cache.py
+            src/fewbeam/units.py src/fewbeam/errors.py src/fewbeam/health.py src/fewbeam/checks.py src/fewbeam/rotation.py src/fewbeam/cache.py \
+            src/fewbeam/settings.py
 PYTEST_WORKERS ?= 2
 # The rclpy partner of the ROS 2 interop test (tests/live/test_ros2.py): PyPI's built ROS 2
 # Kilted in a venv of its own (ros-rclpy re-executes the interpreter from a .pth file).

@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field
 from types import MappingProxyType
 from typing import Literal
 
@@ -30,7 +30,7 @@ from fewbeam.checks import (
     probability,
 )
 from fewbeam.decision import DecisionConfig, DecisionMaker, DecisionResult, HelmPlan
-from fewbeam.errors import ConfigError, FewbeamError
+from fewbeam.errors import ConfigError
 from fewbeam.health import Health, HealthFlag
 from fewbeam.map import PolarMap
 from fewbeam.measurement import (
@@ -48,6 +48,7 @@ from fewbeam.motion import (
     motion_distribution_from_nav,
 )
 from fewbeam.navigation import NavState
+from fewbeam.settings import nest_keys, replace_fields, settings_from_json, settings_json
 from fewbeam.sonar import Ping, SonarGeometry
 
 __all__ = [
@@ -324,36 +325,38 @@ class AvoiderConfig:
         Raises
         ------
         ConfigError
-            An unknown field name.
+            An unknown field name (the error's ``key`` names it), or a value a part
+            rejects (``key`` names the part).
         """
-        top: dict[str, object] = {}
-        nested: dict[str, dict[str, object]] = {}
-        own = {f.name for f in fields(self)}
-        for key, value in changes.items():
-            head, _, rest = key.partition(".")
-            if head not in own:
-                raise ConfigError(f"no such avoider setting; settings: {sorted(own)}", key=key)
-            if rest:
-                nested.setdefault(head, {})[rest] = value
-            else:
-                top[head] = value
-        for head, sub in nested.items():
-            part = top.get(head, getattr(self, head))
-            names = {f.name for f in fields(part)}  # type: ignore[arg-type]
-            bad = sorted(set(sub) - names)
-            if bad:
-                raise ConfigError(
-                    f"no such setting; settings: {sorted(names)}", key=f"{head}.{bad[0]}"
-                )
-            values = {f.name: getattr(part, f.name) for f in fields(part) if f.init}  # type: ignore[arg-type]
-            values.update(sub)
-            try:
-                top[head] = type(part)(**values)
-            except FewbeamError as exc:
-                raise ConfigError(str(exc), key=head) from None
-        values = {f.name: getattr(self, f.name) for f in fields(self)}
-        values.update(top)
-        return AvoiderConfig(**values)  # type: ignore[arg-type]
+        return replace_fields(self, nest_keys(changes))
+
+    def to_json(self) -> str:
+        """The settings as JSON text, the run logs' ``settings_json`` (keys sorted).
+
+        :meth:`from_json` reads it back (:func:`fewbeam.settings.settings_json`).
+
+        >>> AvoiderConfig().to_json()[:36]
+        '{"adaptive_sensitivity": false, "ada'
+        """
+        return settings_json(self)
+
+    @classmethod
+    def from_json(cls, text: str) -> AvoiderConfig:
+        """The settings a run log's ``settings_json`` records, over the defaults.
+
+        Keys this version does not know (a newer or foreign producer) are ignored; the
+        defaults fill what is missing.
+
+        >>> cfg = AvoiderConfig().replace(**{"measurement.sensitivity_db": 4.0})
+        >>> AvoiderConfig.from_json(cfg.to_json()) == cfg
+        True
+
+        Raises
+        ------
+        ConfigError
+            The text is not a JSON object, or a known setting has an invalid value.
+        """
+        return settings_from_json(text, cls())
 
 
 @dataclass(frozen=True)

@@ -46,6 +46,7 @@ from typing import Any, Generic, TypeVar
 import pydantic
 
 from fewbeam.errors import ConfigError
+from fewbeam.settings import Key, format_key, put_key, split_key
 
 __all__ = [
     "ConfigProblem",
@@ -68,11 +69,10 @@ __all__ = [
 
 M = TypeVar("M", bound=pydantic.BaseModel)
 
-Loc = tuple[str | int, ...]
+Loc = Key
 
 _TOML_POSITION = re.compile(r"\s*\(at line (\d+), column (\d+)\)\s*$")
 _TOML_END = re.compile(r"\s*\(at end of document\)\s*$")
-_KEY_PART = re.compile(r"([^.\[\]]+)|\[(\d+)\]")
 _BARE_WORD = re.compile(r"^[A-Za-z_][A-Za-z0-9_.+\-/]*$")
 
 
@@ -173,58 +173,6 @@ def load_toml(path: str | os.PathLike[str]) -> dict[str, Any]:
 
 
 # --------------------------------------------------------------------------- overrides
-def split_key(key: str) -> Loc:
-    """Split a dotted key into its parts; ``[i]`` or a numeric part is a list index.
-
-    Raises
-    ------
-    ConfigError
-        The key is empty or malformed.
-
-    Examples
-    --------
-    >>> split_key("mission.waypoints_ned_m[2]")
-    ('mission', 'waypoints_ned_m', 2)
-    >>> split_key("targets.1.kind")
-    ('targets', 1, 'kind')
-    """
-    text = key.strip()
-    parts: list[str | int] = []
-    pos = 0
-    while pos < len(text):
-        if text[pos] == "." and parts:
-            pos += 1
-        match = _KEY_PART.match(text, pos)
-        if not match:
-            raise ConfigError(f"malformed key {key!r}, expected e.g. 'vehicle.speed_mps'")
-        name, index = match.groups()
-        if index is not None:
-            parts.append(int(index))
-        elif name.isdigit():
-            parts.append(int(name))
-        else:
-            parts.append(name.strip())
-        pos = match.end()
-    if not parts or isinstance(parts[0], int):
-        raise ConfigError(f"malformed key {key!r}, expected e.g. 'vehicle.speed_mps'")
-    return tuple(parts)
-
-
-def format_key(loc: Loc) -> str:
-    """The dotted key of a location: names joined by dots, list indices as ``[i]``.
-
-    >>> format_key(("targets", 0, "radius_m"))
-    'targets[0].radius_m'
-    """
-    out = ""
-    for part in loc:
-        if isinstance(part, int):
-            out += f"[{part}]"
-        else:
-            out += f".{part}" if out else str(part)
-    return out
-
-
 def parse_override(text: str) -> tuple[str, Any]:
     """Parse one ``key=value`` override; the value is a TOML value.
 
@@ -283,29 +231,10 @@ def apply_overrides(data: Mapping[str, Any], overrides: Mapping[str, Any]) -> di
     out: dict[str, Any] = copy.deepcopy(dict(data))
     for key, value in overrides.items():
         parts = split_key(key)
-        node: Any = out
-        for depth, part in enumerate(parts):
-            last = depth == len(parts) - 1
-            here = format_key(parts[:depth]) or "the top level"
-            if isinstance(part, int):
-                if not isinstance(node, list):
-                    raise ConfigError(f"--set {key}: {here} is not a list, cannot index it")
-                if part > len(node):
-                    raise ConfigError(
-                        f"--set {key}: index {part} is out of range ({here} has {len(node)} items)"
-                    )
-                if part == len(node):
-                    node.append({})
-            elif not isinstance(node, dict):
-                raise ConfigError(f"--set {key}: {here} is not a table, cannot set a key in it")
-            if last:
-                node[part] = copy.deepcopy(value)
-            else:
-                nxt = node[part] if (isinstance(part, int) or part in node) else None
-                if nxt is None:
-                    nxt = {}
-                    node[part] = nxt
-                node = nxt
+        try:
+            put_key(out, parts, copy.deepcopy(value))
+        except ConfigError as exc:
+            raise ConfigError(f"--set {key}: {exc}") from None
     return out
 
 
@@ -450,15 +379,13 @@ def _expected(err: Mapping[str, Any]) -> str:
     return msg[:1].lower() + msg[1:]
 
 
-def _problems_from_validation(
-    root: type[pydantic.BaseModel],
-    exc: pydantic.ValidationError,
-    overridden: Sequence[Loc] = (),
-) -> list[ConfigProblem]:
-    """One :class:`ConfigProblem` per pydantic error (unknown/missing pairs merged)."""
-    errors = exc.errors(include_url=False)
-    # Pair a misspelled key with the required key it was meant to be (same table), so a
-    # single typo gives a single line.
+def _typo_pairs(
+    root: type[pydantic.BaseModel], errors: Sequence[Mapping[str, Any]]
+) -> dict[Loc, str]:
+    """Each misspelled key paired with the required key of its table it was meant to be.
+
+    Pairing a typo with the missing key it replaces makes a single typo a single line.
+    """
     missing: dict[Loc, list[str]] = {}
     for err in errors:
         if err["type"] == "missing" and err["loc"] and isinstance(err["loc"][-1], str):
@@ -474,6 +401,86 @@ def _problems_from_validation(
             if pair:
                 consumed.add((clean[:-1], pair))
                 pairs[clean] = pair
+    return pairs
+
+
+def _unknown_key(
+    root: type[pydantic.BaseModel], loc: Loc, clean: Loc, pairs: Mapping[Loc, str]
+) -> ConfigProblem:
+    """An unknown key, with the key it was probably meant to be or the keys there are."""
+    allowed = _allowed_keys(root, loc[:-1])
+    guess = pairs.get(clean) or _suggest(str(clean[-1]), allowed)
+    expected = "unknown key"
+    if guess:
+        expected += f"; did you mean {guess!r}?"
+    elif allowed:
+        expected += f"; expected one of {', '.join(allowed)}"
+    return ConfigProblem(format_key(clean), expected)
+
+
+def _short_list(root: type[pydantic.BaseModel], loc: Loc, err: Mapping[str, Any]) -> ConfigProblem:
+    """A fixed-length list (a position, a vector) with too few items."""
+    parent_types, parent = _resolve(root, loc[:-1])
+    sizes = [
+        len(typing.get_args(t))
+        for t in parent_types
+        if typing.get_origin(t) is tuple and Ellipsis not in typing.get_args(t)
+    ]
+    n = sizes[0] if sizes else "more"
+    return ConfigProblem(
+        format_key(parent), f"expected a list of {n} items", format_value(err.get("input"))
+    )
+
+
+def _union_tag(types_at: Sequence[Any], clean: Loc, err: Mapping[str, Any]) -> ConfigProblem:
+    """A discriminated union's tag (``kind``, ``layout``, ``model``) wrong or missing."""
+    kind = err["type"]
+    tag = str((err.get("ctx") or {}).get("discriminator", "kind")).strip("'")
+    if kind == "union_tag_invalid":
+        expected = _expected(err)
+    else:
+        options = [
+            repr(a)
+            for t in types_at
+            if isinstance(t, type) and issubclass(t, pydantic.BaseModel) and tag in t.model_fields
+            for a in typing.get_args(t.model_fields[tag].annotation)
+        ]
+        expected = f"required key is missing (one of {', '.join(options)})"
+    return ConfigProblem(format_key((*clean, tag)), expected)
+
+
+def _value_problem(
+    root: type[pydantic.BaseModel],
+    loc: Loc,
+    clean: Loc,
+    err: Mapping[str, Any],
+    overridden: Sequence[Loc],
+) -> ConfigProblem:
+    """A value of the wrong type or out of range (or a table-level check naming its key)."""
+    kind = err["type"]
+    expected = _expected(err)
+    if kind == "value_error":
+        # a table-level check names its key first: "<key>: <expected> (got ...)"
+        head, sep, rest = expected.partition(": ")
+        if sep and head in _allowed_keys(root, loc):
+            clean, expected = (*clean, head), rest
+    got: str | None = None
+    if kind != "missing" and "(got " not in expected:
+        got = format_value(err.get("input"))
+        if any(clean[: len(o)] == o for o in overridden):
+            got += ", from --set"
+    return ConfigProblem(format_key(clean), expected, got)
+
+
+def _problems_from_validation(
+    root: type[pydantic.BaseModel],
+    exc: pydantic.ValidationError,
+    overridden: Sequence[Loc] = (),
+) -> list[ConfigProblem]:
+    """One :class:`ConfigProblem` per pydantic error (unknown/missing pairs merged)."""
+    errors = exc.errors(include_url=False)
+    pairs = _typo_pairs(root, errors)
+    consumed = {(clean[:-1], key) for clean, key in pairs.items()}
     problems: list[ConfigProblem] = []
     for err in errors:
         loc = tuple(err["loc"])
@@ -482,67 +489,16 @@ def _problems_from_validation(
         if kind == "missing" and clean and (clean[:-1], str(clean[-1])) in consumed:
             continue
         if kind == "extra_forbidden" and clean and isinstance(clean[-1], str):
-            guess = pairs.get(clean) or _suggest(str(clean[-1]), _allowed_keys(root, loc[:-1]))
-            expected = "unknown key"
-            allowed = _allowed_keys(root, loc[:-1])
-            if guess:
-                expected += f"; did you mean {guess!r}?"
-            elif allowed:
-                expected += f"; expected one of {', '.join(allowed)}"
-            problems.append(ConfigProblem(format_key(clean), expected))
-            continue
-        if kind == "missing" and clean and isinstance(clean[-1], int):
-            # a fixed-length list (a position, a vector) with too few items
-            parent_types, parent = _resolve(root, loc[:-1])
-            sizes = [
-                len(typing.get_args(t))
-                for t in parent_types
-                if typing.get_origin(t) is tuple and Ellipsis not in typing.get_args(t)
-            ]
-            n = sizes[0] if sizes else "more"
-            problems.append(
-                ConfigProblem(
-                    format_key(parent),
-                    f"expected a list of {n} items",
-                    format_value(err.get("input")),
-                )
-            )
-            continue
-        if kind in ("union_tag_invalid", "union_tag_not_found"):
-            tag = str((err.get("ctx") or {}).get("discriminator", "kind")).strip("'")
-            if kind == "union_tag_invalid":
-                expected = _expected(err)
-            else:
-                options = [
-                    repr(a)
-                    for t in types_at
-                    if isinstance(t, type)
-                    and issubclass(t, pydantic.BaseModel)
-                    and tag in t.model_fields
-                    for a in typing.get_args(t.model_fields[tag].annotation)
-                ]
-                expected = f"required key is missing (one of {', '.join(options)})"
-            problems.append(ConfigProblem(format_key((*clean, tag)), expected))
-            continue
-        expected = _expected(err)
-        if kind == "value_error":
-            # a table-level check names its key first: "<key>: <expected> (got ...)"
-            head, sep, rest = expected.partition(": ")
-            names = _allowed_keys(root, loc)
-            if sep and head in names:
-                clean, expected = (*clean, head), rest
-        got: str | None = None
-        if kind != "missing" and "(got " not in expected:
-            got = format_value(err.get("input"))
-            if any(clean[: len(o)] == o for o in overridden):
-                got += ", from --set"
-        problems.append(ConfigProblem(format_key(clean), expected, got))
-    # the same location reported twice (a tuple too short gives one error per item)
-    unique: list[ConfigProblem] = []
-    for p in problems:
-        if p not in unique:
-            unique.append(p)
-    return unique
+            problem = _unknown_key(root, loc, clean, pairs)
+        elif kind == "missing" and clean and isinstance(clean[-1], int):
+            problem = _short_list(root, loc, err)
+        elif kind in ("union_tag_invalid", "union_tag_not_found"):
+            problem = _union_tag(types_at, clean, err)
+        else:
+            problem = _value_problem(root, loc, clean, err, overridden)
+        if problem not in problems:  # a tuple too short gives one error per item
+            problems.append(problem)
+    return problems
 
 
 def _listify(value: Any) -> Any:

@@ -56,7 +56,7 @@ from fewbeam.live._types import (
     Source,
 )
 from fewbeam.navigation import NavState
-from fewbeam.scenario import AvoiderTables, build_avoider_config, build_helm, settings_json
+from fewbeam.scenario import AvoiderTables, build_avoider_config, build_helm
 from fewbeam.sonar import Ping, SonarGeometry
 from fewbeam.vehicle import AvoidanceHelm, Setpoints, VehicleState
 
@@ -318,7 +318,7 @@ class _Loop:
             ),
             action_names=self.actions,
             health_flag_names=HEALTH_FLAG_NAMES,
-            settings_json=settings_json(avoider_config),
+            settings_json=avoider_config.to_json(),
             flush_every=self.live.flush_every_pings,
         )
         self.log = _LogWriter(self.appender)

@@ -32,7 +32,6 @@ from fewbeam.map import PolarMap
 from fewbeam.navigation import NavState
 from fewbeam.replay._metrics import decision_metrics, in_corridor_ned, target_ranges_m
 from fewbeam.replay._settings import ReplaySetting, avoider_config, config_from_settings_json
-from fewbeam.scenario import settings_json
 from fewbeam.sonar import Ping
 
 __all__ = [
@@ -67,7 +66,7 @@ DEFAULT_CORRIDOR_HALF_WIDTH_M = 10.0
 
 def config_json(config: AvoiderConfig) -> str:
     """The avoider settings as JSON text, in the run log's ``settings_json`` form."""
-    return settings_json(config)
+    return config.to_json()
 
 
 @dataclass(frozen=True, eq=False)

@@ -9,7 +9,6 @@ names, dotted into its parts at any depth (``measurement.family``,
 
 from __future__ import annotations
 
-import dataclasses
 import json
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
@@ -18,7 +17,8 @@ from typing import Any, Literal
 
 from fewbeam.avoider import PAPER_METHOD, AvoiderConfig
 from fewbeam.checks import PYTHON_REAL, positive
-from fewbeam.errors import ConfigError, FewbeamError
+from fewbeam.errors import ConfigError
+from fewbeam.settings import json_value_as, nest_keys, replace_fields
 
 __all__ = [
     "METHODS",
@@ -123,65 +123,6 @@ def parse_sets(texts: Sequence[str]) -> dict[str, Any]:
     return parse_overrides(texts)
 
 
-def _coerce(current: Any, value: Any) -> Any:
-    """A JSON or TOML value in the type of the field's current value."""
-    if isinstance(current, tuple) and isinstance(value, list | tuple):
-        if current and all(isinstance(c, tuple) for c in current):
-            return tuple(_coerce(current[0], v) for v in value)
-        return tuple(_coerce(current[0] if current else None, v) for v in value)
-    if isinstance(current, float) and isinstance(value, str):
-        try:
-            return float(value)  # "inf", "nan" as written by the run log's settings
-        except ValueError:
-            return value
-    if isinstance(current, float) and isinstance(value, int) and not isinstance(value, bool):
-        return float(value)
-    return value
-
-
-def _build(default: Any, data: Mapping[str, Any], path: str, strict: bool) -> Any:
-    """``default`` (a dataclass) with the fields named in ``data`` replaced, recursively."""
-    names = {f.name: f for f in dataclasses.fields(default) if f.init}
-    changes: dict[str, Any] = {}
-    for key, value in data.items():
-        where = f"{path}{key}"
-        if key not in names:
-            if strict:
-                raise ConfigError(f"no such avoider setting; settings: {sorted(names)}", key=where)
-            continue
-        current = getattr(default, key)
-        if dataclasses.is_dataclass(current) and isinstance(value, Mapping):
-            changes[key] = _build(current, value, f"{where}.", strict)
-        elif dataclasses.is_dataclass(current):
-            raise ConfigError(f"is a table of settings, got {value!r}", key=where)
-        else:
-            changes[key] = _coerce(current, value)
-    try:
-        return dataclasses.replace(default, **changes)
-    except FewbeamError as exc:
-        raise ConfigError(str(exc), key=path.rstrip(".") or None) from None
-    except TypeError as exc:
-        raise ConfigError(
-            f"a setting has the wrong type: {exc}", key=path.rstrip(".") or None
-        ) from None
-
-
-def _nest(overrides: Mapping[str, Any]) -> dict[str, Any]:
-    out: dict[str, Any] = {}
-    for key, value in overrides.items():
-        parts = key.split(".")
-        if parts[0] == "avoider" and len(parts) > 1:
-            parts = parts[1:]
-        node = out
-        for part in parts[:-1]:
-            nxt = node.setdefault(part, {})
-            if not isinstance(nxt, dict):
-                raise ConfigError("is set both as a value and as a table", key=key)
-            node = nxt
-        node[parts[-1]] = value
-    return out
-
-
 def config_from_settings_json(text: str) -> AvoiderConfig:
     """The :class:`AvoiderConfig` a run log's ``settings_json`` records.
 
@@ -198,15 +139,7 @@ def config_from_settings_json(text: str) -> AvoiderConfig:
     ConfigError
         The text is not a JSON object, or a known setting has an invalid value.
     """
-    try:
-        data = json.loads(text)
-    except json.JSONDecodeError as exc:
-        raise ConfigError(f"the recorded avoider settings are not JSON: {exc}") from None
-    if not isinstance(data, dict):
-        raise ConfigError("the recorded avoider settings are not a JSON object")
-    cfg = _build(AvoiderConfig(), data, "", strict=False)
-    assert isinstance(cfg, AvoiderConfig)
-    return cfg
+    return AvoiderConfig.from_json(text)
 
 
 def avoider_config(base: AvoiderConfig, setting: ReplaySetting) -> AvoiderConfig:
@@ -228,12 +161,7 @@ def avoider_config(base: AvoiderConfig, setting: ReplaySetting) -> AvoiderConfig
     overrides = dict(setting.overrides)
     if setting.method == "paper":
         overrides = {**PAPER_METHOD, **overrides}
-    nested = _nest(overrides)
+    overrides = {k.removeprefix("avoider."): v for k, v in overrides.items()}
     if setting.sensitivity_db is not None:
-        nested.setdefault("measurement", {})
-        if not isinstance(nested["measurement"], dict):
-            raise ConfigError("is a table of settings", key="measurement")
-        nested["measurement"]["sensitivity_db"] = setting.sensitivity_db
-    cfg = _build(base, nested, "", strict=True)
-    assert isinstance(cfg, AvoiderConfig)
-    return cfg
+        overrides["measurement.sensitivity_db"] = setting.sensitivity_db
+    return replace_fields(base, nest_keys(overrides), convert=json_value_as)

@@ -7,18 +7,22 @@ ending in ``_deg`` (or ``_deg_s`` for rates); the ``build_*`` functions convert 
 radians. Every key, unit, default and range is documented in ``docs/scenario-format.md``.
 
 Defaults equal those of the classes the scenario is built into (``tests/scenario`` checks
-that they agree).
+that they agree); the ``[avoider]`` keys take theirs from :class:`~fewbeam.AvoiderConfig`
+itself.
 """
 
 from __future__ import annotations
 
 import itertools
 import math
-from typing import Annotated, Literal
+from typing import Annotated, Any, Literal
 
-from pydantic import Field, field_validator, model_validator
+from pydantic import BaseModel, Field, field_validator, model_validator
 
+from fewbeam.avoider import AvoiderConfig, BackgroundSource, Representation
 from fewbeam.config import ConfigTable
+from fewbeam.measurement import Attribution, Family
+from fewbeam.motion import CombineRule
 
 __all__ = [
     "AcousticsConfig",
@@ -52,6 +56,7 @@ __all__ = [
     "WallTarget",
     "WaterConfig",
     "WaypointsMission",
+    "setting_keys",
 ]
 
 
@@ -374,6 +379,47 @@ SonarConfig = Annotated[
 
 
 # ------------------------------------------------------------------------- [avoider]
+_AVOIDER_DEFAULTS = AvoiderConfig()
+
+
+def _setting(name: str, *, derived: bool = False) -> Any:
+    """A key of ``[avoider]`` that sets the :class:`~fewbeam.AvoiderConfig` field ``name``.
+
+    ``name`` is dotted into the parts (``"decision.c_d"``); the key's default is that
+    field's default, or ``None`` when ``derived`` (the build derives the value from the
+    other tables). The key's type and range, the file's own, are declared with it.
+    """
+    default: object = None
+    if not derived:
+        default = _AVOIDER_DEFAULTS
+        for part in name.split("."):
+            default = getattr(default, part)
+    return Field(default=default, json_schema_extra={"sets": name, "degrees": False})
+
+
+def _model_key(name: str, *, degrees: bool = False) -> Any:
+    """A key of ``[avoider.trajectories]`` that sets the :class:`TrajectoryModel` field
+    ``name``, in degrees where ``degrees`` (radians in the model); unset by default."""
+    return Field(default=None, json_schema_extra={"sets": name, "degrees": degrees})
+
+
+def setting_keys(model: type[BaseModel]) -> dict[str, tuple[str, bool]]:
+    """The keys of a table that set fields of a library class: for each, the (dotted)
+    field it sets and whether the key is in degrees (the field in radians).
+
+    >>> setting_keys(AvoiderSection)["likelihood"]
+    ('measurement.family', False)
+    >>> setting_keys(TrajectoriesConfig)["turn_rate_deg_s"]
+    ('turn_rate_rps', True)
+    """
+    out: dict[str, tuple[str, bool]] = {}
+    for key, info in model.model_fields.items():
+        extra = info.json_schema_extra
+        if isinstance(extra, dict) and isinstance(extra.get("sets"), str):
+            out[key] = (str(extra["sets"]), extra.get("degrees") is True)
+    return out
+
+
 class TrajectoriesConfig(_Table):
     """``[avoider.trajectories]``: the stochastic vehicle-response model of the decision.
 
@@ -384,18 +430,20 @@ class TrajectoriesConfig(_Table):
     """
 
     source: Literal["vehicle", "manual"] = "vehicle"
-    turn_rate_deg_s: Positive | None = None
-    turn_rate_std_deg_s: NonNegative | None = None
-    pitch_deg: Annotated[float, Field(gt=0.0, lt=60.0)] | None = None
-    pitch_std_deg: NonNegative | None = None
-    hold_yaw_rate_std_deg_s: NonNegative | None = None
-    hold_pitch_std_deg: NonNegative | None = None
-    yaw_tau_s: Positive | None = None
-    pitch_tau_s: Positive | None = None
-    speed_rel_std: Annotated[float, Field(ge=0.0, le=1.0)] | None = None
-    min_turn_radius_m: Positive | None = None
-    min_control_speed_mps: NonNegative | None = None
-    full_control_speed_mps: Positive | None = None
+    turn_rate_deg_s: Positive | None = _model_key("turn_rate_rps", degrees=True)
+    turn_rate_std_deg_s: NonNegative | None = _model_key("turn_rate_std_rps", degrees=True)
+    pitch_deg: Annotated[float, Field(gt=0.0, lt=60.0)] | None = _model_key(
+        "pitch_rad", degrees=True
+    )
+    pitch_std_deg: NonNegative | None = _model_key("pitch_std_rad", degrees=True)
+    hold_yaw_rate_std_deg_s: NonNegative | None = _model_key("hold_yaw_rate_std_rps", degrees=True)
+    hold_pitch_std_deg: NonNegative | None = _model_key("hold_pitch_std_rad", degrees=True)
+    yaw_tau_s: Positive | None = _model_key("yaw_tau_s")
+    pitch_tau_s: Positive | None = _model_key("pitch_tau_s")
+    speed_rel_std: Annotated[float, Field(ge=0.0, le=1.0)] | None = _model_key("speed_rel_std")
+    min_turn_radius_m: Positive | None = _model_key("min_turn_radius_m")
+    min_control_speed_mps: NonNegative | None = _model_key("min_control_speed_mps")
+    full_control_speed_mps: Positive | None = _model_key("full_control_speed_mps")
 
     @model_validator(mode="after")
     def _speeds(self) -> TrajectoriesConfig:
@@ -420,37 +468,46 @@ Action = Literal["straight", "left", "right", "up", "down"]
 
 
 class AvoiderSection(_Table):
-    """``[avoider]``: the paper's parameters and the avoider's safeguards."""
+    """``[avoider]``: the paper's parameters and the avoider's safeguards.
+
+    Each key but ``kind``, ``trajectories`` and ``threshold`` sets one
+    :class:`~fewbeam.AvoiderConfig` field, named with it (:func:`setting_keys`), and
+    defaults to that field's default.
+    """
 
     kind: Literal["fewbeam", "threshold"] = "fewbeam"
-    representation: Literal["2x2d", "3d"] = "2x2d"
-    background: Literal["estimated", "model"] = "estimated"
-    likelihood: Literal["exponential", "lognormal"] = "exponential"
-    sensitivity_db: Annotated[float, Field(ge=0.0, le=60.0)] = 7.0
-    c_d: Fraction = 0.8
-    waypoint_cost_c: NonNegative = 1.0
-    collision_cost_c1: NonNegative = 100.0
-    manoeuvre_cost_cm: NonNegative = 0.0
-    risk_tolerance: Probability = 0.1
-    horizon_s: Annotated[float, Field(gt=0.0, le=600.0)] = 12.0
-    vehicle_radius_m: Positive | None = None
-    margin_m: NonNegative = 0.3
-    n_trajectories: Annotated[int, Field(ge=1, le=1000)] = 20
-    actions: tuple[Action, ...] = ("straight", "left", "right", "up", "down")
-    prior: Probability = 1e-6
-    p_min: Probability = 1e-7
-    p_max: Probability = 0.999
-    hold_min_decisions: Annotated[int, Field(ge=0)] = 5
-    release_factor: Annotated[float, Field(gt=0.0, le=1.0)] = 0.3
-    combine: Literal["sum", "union"] = "sum"
-    boat_noise_rejection: bool = True
-    noise_rejection_db: Positive = 3.0
-    attribution: Literal["joint", "per_beam"] = "joint"
-    a0: Literal["helm_plan", "hold_heading"] = "helm_plan"
-    commit_side: bool = True
-    horizon_min_m: NonNegative = 25.0
-    blanking_m: NonNegative = 1.5
-    saturation_probability: Annotated[float, Field(gt=0.0, le=1.0)] = 0.5
+    representation: Representation = _setting("representation")
+    background: BackgroundSource = _setting("background")
+    likelihood: Family = _setting("measurement.family")
+    sensitivity_db: Annotated[float, Field(ge=0.0, le=60.0)] = _setting(
+        "measurement.sensitivity_db"
+    )
+    c_d: Fraction = _setting("decision.c_d")
+    waypoint_cost_c: NonNegative = _setting("decision.waypoint_cost_c")
+    collision_cost_c1: NonNegative = _setting("decision.collision_cost_c1")
+    manoeuvre_cost_cm: NonNegative = _setting("decision.manoeuvre_cost_cm")
+    risk_tolerance: Probability = _setting("decision.risk_tolerance")
+    horizon_s: Annotated[float, Field(gt=0.0, le=600.0)] = _setting("decision.horizon_s")
+    vehicle_radius_m: Positive | None = _setting("decision.vehicle_radius_m", derived=True)
+    margin_m: NonNegative = _setting("decision.margin_m")
+    n_trajectories: Annotated[int, Field(ge=1, le=1000)] = _setting("decision.n_trajectories")
+    actions: tuple[Action, ...] = _setting("decision.actions")
+    prior: Probability = _setting("prior")
+    p_min: Probability = _setting("p_min")
+    p_max: Probability = _setting("p_max")
+    hold_min_decisions: Annotated[int, Field(ge=0)] = _setting("decision.hold_min_decisions")
+    release_factor: Annotated[float, Field(gt=0.0, le=1.0)] = _setting("decision.release_factor")
+    combine: CombineRule = _setting("motion.combine")
+    boat_noise_rejection: bool = _setting("boat_noise_rejection")
+    noise_rejection_db: Positive = _setting("noise_rejection_db")
+    attribution: Attribution = _setting("measurement.attribution")
+    a0: Literal["helm_plan", "hold_heading"] = _setting("decision.a0")
+    commit_side: bool = _setting("decision.commit_side")
+    horizon_min_m: NonNegative = _setting("decision.horizon_min_m")
+    blanking_m: NonNegative = _setting("decision.blanking_m")
+    saturation_probability: Annotated[float, Field(gt=0.0, le=1.0)] = _setting(
+        "decision.saturation_probability"
+    )
     trajectories: TrajectoriesConfig = TrajectoriesConfig()
     threshold: ThresholdSection = ThresholdSection()
 

@@ -16,10 +16,8 @@ from contextlib import contextmanager
 import numpy as np
 
 from fewbeam.avoider import AvoiderConfig
-from fewbeam.decision import DecisionConfig, TrajectoryModel
+from fewbeam.decision import TrajectoryModel
 from fewbeam.errors import ConfigError, FewbeamError
-from fewbeam.measurement import MeasurementModel
-from fewbeam.motion import MotionConfig
 from fewbeam.scenario._config import (
     AvoiderSection,
     BoxTarget,
@@ -35,13 +33,16 @@ from fewbeam.scenario._config import (
     SphereTarget,
     TargetConfig,
     TetheredFloatTarget,
+    TrajectoriesConfig,
     UniformFanLayout,
     VehicleConfig,
     WallTarget,
     WaypointsMission,
+    setting_keys,
 )
 from fewbeam.scenario._config_load import scenario_source, scenario_to_dict
 from fewbeam.scenario._runner import NavigationNoise, RunSetup
+from fewbeam.settings import rekey
 from fewbeam.simulate import SonarAcoustics
 from fewbeam.sonar import SonarGeometry
 from fewbeam.threshold import ThresholdConfig
@@ -421,22 +422,6 @@ def build_navigation_noise(sc: Scenario) -> NavigationNoise:
 
 
 # --------------------------------------------------------------------------- avoider
-#: Scenario key of each :class:`TrajectoryModel` field, and whether the key is in degrees.
-_TRAJECTORY_KEYS: dict[str, tuple[str, bool]] = {
-    "turn_rate_rps": ("turn_rate_deg_s", True),
-    "turn_rate_std_rps": ("turn_rate_std_deg_s", True),
-    "pitch_rad": ("pitch_deg", True),
-    "pitch_std_rad": ("pitch_std_deg", True),
-    "hold_yaw_rate_std_rps": ("hold_yaw_rate_std_deg_s", True),
-    "hold_pitch_std_rad": ("hold_pitch_std_deg", True),
-    "yaw_tau_s": ("yaw_tau_s", False),
-    "pitch_tau_s": ("pitch_tau_s", False),
-    "speed_rel_std": ("speed_rel_std", False),
-    "min_turn_radius_m": ("min_turn_radius_m", False),
-    "min_control_speed_mps": ("min_control_speed_mps", False),
-    "full_control_speed_mps": ("full_control_speed_mps", False),
-}
-
 #: Seed of the derivation's process-noise repeats: the derived model is a property of the
 #: vehicle and speed, the same in every run (whatever its seed), so it is cached across runs.
 TRAJECTORY_FIT_SEED = 0
@@ -460,7 +445,7 @@ def build_trajectory_model(sc: Scenario | AvoiderTables) -> TrajectoryModel:
     t = sc if isinstance(sc, AvoiderTables) else AvoiderTables.of(sc)
     tr = t.avoider.trajectories
     given: dict[str, float] = {}
-    for name, (key, degrees) in _TRAJECTORY_KEYS.items():
+    for key, (name, degrees) in setting_keys(TrajectoriesConfig).items():
         value = getattr(tr, key)
         if value is not None:
             given[name] = _rad(value) if degrees else float(value)
@@ -484,9 +469,12 @@ def build_trajectory_model(sc: Scenario | AvoiderTables) -> TrajectoryModel:
 def build_avoider_config(sc: Scenario | AvoiderTables) -> AvoiderConfig:
     """The avoider's settings: measurement, motion and decision parts and its own fields.
 
-    ``avoider.vehicle_radius_m`` defaults to ``vehicle.hull_radius_m``; the decision's
-    largest speed is the vehicle's (``vehicle.max_speed_mps`` for the kinematic model,
-    else the avoider's default).
+    Each ``[avoider]`` key sets the field it names (:func:`setting_keys`), the others keep
+    their defaults. ``avoider.vehicle_radius_m`` defaults to ``vehicle.hull_radius_m``; the
+    decision's largest speed is the vehicle's (``vehicle.max_speed_mps`` for the kinematic
+    model, else the avoider's default), its trajectories those of
+    :func:`build_trajectory_model` seeded with the scenario's seed, and the nominal speed
+    the mission's.
 
     Examples
     --------
@@ -496,50 +484,21 @@ def build_avoider_config(sc: Scenario | AvoiderTables) -> AvoiderConfig:
     ('2x2d', 10.0, 0.15)
     """
     t = sc if isinstance(sc, AvoiderTables) else AvoiderTables.of(sc)
-    a = t.avoider
-    radius = a.vehicle_radius_m if a.vehicle_radius_m is not None else t.vehicle.hull_radius_m
-    model = build_trajectory_model(t)
+    keys = setting_keys(AvoiderSection)
+    changes = {name: getattr(t.avoider, key) for key, (name, _) in keys.items()}
+    if changes["decision.vehicle_radius_m"] is None:
+        changes["decision.vehicle_radius_m"] = t.vehicle.hull_radius_m
+    if isinstance(t.vehicle, KinematicVehicleConfig):
+        changes["decision.max_speed_mps"] = t.vehicle.max_speed_mps
+    changes["decision.trajectory_model"] = build_trajectory_model(t)
+    changes["decision.trajectory_seed"] = t.seed
+    changes["nominal_speed_mps"] = t.speed_mps
     with _part(t.source, "avoider"):
-        decision_kw: dict[str, object] = {}
-        if isinstance(t.vehicle, KinematicVehicleConfig):
-            decision_kw["max_speed_mps"] = t.vehicle.max_speed_mps
-        decision = DecisionConfig(
-            actions=tuple(a.actions),
-            horizon_s=a.horizon_s,
-            n_trajectories=a.n_trajectories,
-            vehicle_radius_m=radius,
-            margin_m=a.margin_m,
-            c_d=a.c_d,
-            waypoint_cost_c=a.waypoint_cost_c,
-            collision_cost_c1=a.collision_cost_c1,
-            manoeuvre_cost_cm=a.manoeuvre_cost_cm,
-            risk_tolerance=a.risk_tolerance,
-            hold_min_decisions=a.hold_min_decisions,
-            release_factor=a.release_factor,
-            a0=a.a0,
-            commit_side=a.commit_side,
-            horizon_min_m=a.horizon_min_m,
-            blanking_m=a.blanking_m,
-            saturation_probability=a.saturation_probability,
-            trajectory_model=model,
-            trajectory_seed=t.seed,
-            **decision_kw,  # type: ignore[arg-type]
-        )
-        return AvoiderConfig(
-            representation=a.representation,
-            measurement=MeasurementModel(
-                sensitivity_db=a.sensitivity_db, family=a.likelihood, attribution=a.attribution
-            ),
-            motion=MotionConfig(combine=a.combine),
-            decision=decision,
-            prior=a.prior,
-            p_min=a.p_min,
-            p_max=a.p_max,
-            background=a.background,
-            nominal_speed_mps=t.speed_mps,
-            boat_noise_rejection=a.boat_noise_rejection,
-            noise_rejection_db=a.noise_rejection_db,
-        )
+        try:
+            return AvoiderConfig().replace(**changes)
+        except ConfigError as exc:  # name the file's key, not the field it sets
+            key = {name: key for key, (name, _) in keys.items()}.get(exc.key or "", exc.key)
+            raise rekey(exc, key) from None
 
 
 def build_threshold_config(sc: Scenario) -> ThresholdConfig | None:

@@ -2,9 +2,6 @@
 
 from __future__ import annotations
 
-import dataclasses
-import json
-import math
 from pathlib import Path
 from typing import Any
 
@@ -24,25 +21,9 @@ from fewbeam.io import (
 )
 from fewbeam.scenario._metrics import run_metrics
 from fewbeam.scenario._runner import RunRecord
+from fewbeam.settings import settings_json
 
 __all__ = ["HEALTH_FLAG_NAMES", "record_to_run_log", "settings_json", "write_run_outputs"]
-
-
-def _jsonable(value: Any) -> Any:
-    if dataclasses.is_dataclass(value) and not isinstance(value, type):
-        return {f.name: _jsonable(getattr(value, f.name)) for f in dataclasses.fields(value)}
-    if isinstance(value, tuple | list):
-        return [_jsonable(v) for v in value]
-    if isinstance(value, float) and not math.isfinite(value):
-        return str(value)
-    if isinstance(value, np.generic):
-        return value.item()
-    return value
-
-
-def settings_json(record_or_config: Any) -> str:
-    """The avoider settings as JSON text (for logs and replay comparisons)."""
-    return json.dumps(_jsonable(record_or_config), sort_keys=True)
 
 
 def record_to_run_log(record: RunRecord, *, created_utc: str) -> RunLog:
