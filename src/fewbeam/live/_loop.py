@@ -155,7 +155,7 @@ class _EventLog:
         if self._file is None:
             return
         line = {"event": kind, "t_s": t_s, "wall_utc": datetime.now(UTC).isoformat(), **fields}
-        self._file.write(json.dumps(line, default=_jsonable, allow_nan=True) + "\n")
+        self._file.write(json.dumps(line, default=_event_default, allow_nan=True) + "\n")
         self._file.flush()
 
     def close(self) -> None:
@@ -164,7 +164,9 @@ class _EventLog:
             self._file = None
 
 
-def _jsonable(value: object) -> object:
+def _event_default(value: object) -> object:
+    """What JSON cannot write in an event line, for people to read: numpy scalars as numbers,
+    paths as text, anything else as its repr (settings go through fewbeam.settings)."""
     if isinstance(value, np.generic):
         return value.item()
     if isinstance(value, Path):
