@@ -316,7 +316,7 @@ class AvoiderConfig:
         return self.motion.displacement_step_m / self.max_speed_mps
 
     def replace(self, **changes: object) -> AvoiderConfig:
-        """A copy with some fields changed; dotted names reach into the parts.
+        """A copy with some fields changed; dotted names reach into the parts, at any depth.
 
         >>> cfg = AvoiderConfig().replace(**{"measurement.sensitivity_db": 4.0})
         >>> cfg.measurement.sensitivity_db
@@ -326,7 +326,7 @@ class AvoiderConfig:
         ------
         ConfigError
             An unknown field name (the error's ``key`` names it), or a value a part
-            rejects (``key`` names the part).
+            rejects (``key`` is the field's dotted name, ``decision.c_d``).
         """
         return replace_fields(self, nest_keys(changes))
 

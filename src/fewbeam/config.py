@@ -14,7 +14,9 @@ wrong into a
 
 Overrides of single keys (the CLI's ``--set key=value``) are parsed as TOML values
 (:func:`parse_override`) and applied to the raw table before validation
-(:func:`apply_overrides`), so they are checked exactly like the file.
+(:func:`apply_overrides`), so they are checked exactly like the file. The dotted keys
+themselves (:func:`split_key`, :func:`format_key`) are :mod:`fewbeam.settings`'s, which the
+onboard core shares.
 
 Examples
 --------
