@@ -63,6 +63,29 @@ __all__ = [
 FloatArray = npt.NDArray[np.float64]
 #: Samples with a log-likelihood ratio above this (nats) are not learnt as background.
 _EXCLUDE_LLR = 5.0
+#: Under H0 the median of a Rayleigh-faded level (an exponential power) sits this far
+#: below its mean (dB): -10 log10 ln 2 = 1.5917 dB, used rounded (``docs/replay.md``).
+_FADED_MEDIAN_BELOW_MEAN_DB = 1.59
+#: A beam-ping's broadband raise is significant beyond this / sqrt(n) dB, n its levels
+#: over range: 2.5 standard errors of the median of n faded levels, 2.5 x 6.26 dB. The
+#: median of n samples of density f has the standard error 1 / (2 f(median) sqrt(n)); for
+#: 10 log10 of an exponential power f(median) = ln 2 ln 10 / 20 per dB, whence
+#: 10 / (ln 2 ln 10) = 6.27 dB, used as 6.26 dB (``docs/replay.md``).
+_NOISE_RAISE_SIGNIFICANT_DB = 15.65
+#: The decision uses the last navigation speed for this long (s) after the navigation
+#: stops giving one, then ``nominal_speed_mps``.
+_SPEED_MEMORY_S = 5.0
+#: A navigation speed below this (m/s) is implausible (a slow reverse is not).
+_LOWEST_PLAUSIBLE_SPEED_MPS = -0.5
+#: A beam whose levels over range span no more than this (dB) is stuck in that ping.
+_STUCK_SPAN_DB = 1e-9
+#: The helm's line-of-sight look-ahead (m) when the waypoint gives none.
+_DEFAULT_LOOKAHEAD_M = 10.0
+#: The cross-track of the helm's plan is capped at this many look-aheads.
+_CROSS_TRACK_CAP_LOOKAHEADS = 4.0
+#: The adaptive sensitivity's warm-up Δ must be positive: a smaller configured Δ (dB) is
+#: raised to this.
+_ADAPTIVE_MIN_DEFAULT_DB = 1e-3
 Representation = Literal["2x2d", "3d"]
 BackgroundSource = Literal["estimated", "model"]
 
@@ -424,92 +447,58 @@ class Avoider:
     ('straight', False)
     """
 
+    _history: _History
+
     def __init__(self, geometry: SonarGeometry, config: AvoiderConfig | None = None) -> None:
         cfg = AvoiderConfig() if config is None else config
         if not isinstance(cfg, AvoiderConfig):
             raise ConfigError(f"config must be an AvoiderConfig, got {type(cfg).__name__}")
         if not isinstance(geometry, SonarGeometry):
             raise ConfigError(f"geometry must be a SonarGeometry, got {type(geometry).__name__}")
-        self._geometry = geometry
-        self._config = cfg
-        self._map = PolarMap(
-            geometry, cfg.representation, prior=cfg.prior, p_min=cfg.p_min, p_max=cfg.p_max
-        )
-        self._propagators = tuple(Propagator(g.grid, cfg.motion) for g in self._map.grids)
-        self._decider = DecisionMaker(
-            tuple(g.grid for g in self._map.grids),
-            cfg.decision,
-            np.random.default_rng(cfg.decision.trajectory_seed),
-        )
-        self._background = BackgroundEstimator(
-            geometry.n_beams,
-            geometry.n_bins,
-            cfg.background_time_constant_s,
-            min_pings=cfg.background_min_pings,
-            min_level_db=cfg.measurement.min_level_db,
-            max_level_db=cfg.measurement.max_level_db,
-        )
-        self._attribution = CrossBeamAttribution.for_model(geometry, cfg.measurement)
-        self._adaptive = AdaptiveSensitivity(
-            geometry.n_beams,
-            target_rate=cfg.adaptive_target_rate,
-            default_db=max(cfg.measurement.sensitivity_db, 1e-3),
-            family=cfg.measurement.family,
-            lognormal_mean_offset_db=cfg.measurement.lognormal_mean_offset_db,
-        )
+        self._parts = _Parts.build(geometry, cfg)
         self.reset()
 
     # --------------------------------------------------------------- access
     @property
     def geometry(self) -> SonarGeometry:
         """The sonar layout."""
-        return self._geometry
+        return self._parts.geometry
 
     @property
     def config(self) -> AvoiderConfig:
         """The settings."""
-        return self._config
+        return self._parts.config
 
     @property
     def map(self) -> PolarMap:
         """The polar map (read it; do not modify it between steps)."""
-        return self._map
+        return self._parts.map
 
     @property
     def background_db(self) -> FloatArray:
         """The current background estimate (H0), shape ``(n_beams, n_bins)``."""
-        return self._background.background_db
+        return self._parts.background.background_db
 
     @property
     def sensitivity_db(self) -> FloatArray:
         """The sensitivity Δ per beam now in use (dB), shape ``(n_beams,)``."""
-        if self._config.adaptive_sensitivity and self._adaptive.ready:
-            return self._adaptive.sensitivity_db
-        return np.full(self._geometry.n_beams, self._config.measurement.sensitivity_db)
+        parts = self._parts
+        if parts.config.adaptive_sensitivity and parts.adaptive.ready:
+            return parts.adaptive.sensitivity_db
+        return np.full(parts.geometry.n_beams, parts.config.measurement.sensitivity_db)
 
     def occupancy(self) -> Mapping[str, FloatArray]:
         """Occupancy probabilities by grid: ``{"3d": ...}`` or ``{"horizontal", "vertical"}``."""
-        return MappingProxyType({g.grid.kind: g.probability() for g in self._map.grids})
+        return MappingProxyType({g.grid.kind: g.probability() for g in self._parts.map.grids})
 
     def trajectories(self, speed_mps: float) -> Mapping[str, FloatArray]:
         """The sampled body-frame trajectories per action at a speed (for plots)."""
-        return self._decider.trajectories(speed_mps)
+        return self._parts.decider.trajectories(speed_mps)
 
     def reset(self) -> None:
         """Forget the map, the background and all history."""
-        self._map.reset()
-        self._background.reset()
-        self._adaptive.reset()
-        self._decider.reset()
-        self._last_t: float | None = None
-        self._tau_residual = 0.0
-        self._last_good_ping_t: float | None = None
-        self._last_speed: tuple[float, float] | None = None
-        self._dead_count = np.zeros(self._geometry.n_beams, dtype=np.int64)
-        self._dead_count_any = False
-        self._prev_levels: FloatArray | None = None
-        self._prev_has_nan = False
-        self._idle_pings = 0
+        self._parts.reset()
+        self._history = _History.fresh(self._parts.geometry.n_beams)
 
     # ----------------------------------------------------------------- step
     def step(
@@ -540,22 +529,144 @@ class Avoider:
         Decision
             Never raises for bad sensor data: faults are in ``health``.
         """
-        return _Step(self, ping, nav, waypoint, background_db).run()
+        return _Step(self._parts, self._history, ping, nav, waypoint, background_db).run()
+
+
+@dataclass(frozen=True, eq=False)
+class _Parts:
+    """The avoider's machinery, built once from the sonar and the settings.
+
+    Each stateful part keeps its own state from ping to ping (the map's cells, the
+    background estimate, the adaptive statistics, the decision's hysteresis) and forgets
+    it in :meth:`reset`; what else one ping leaves for the next is a :class:`_History`.
+    """
+
+    geometry: SonarGeometry
+    config: AvoiderConfig
+    map: PolarMap
+    propagators: tuple[Propagator, ...]
+    decider: DecisionMaker
+    background: BackgroundEstimator
+    attribution: CrossBeamAttribution | None
+    adaptive: AdaptiveSensitivity
+
+    @classmethod
+    def build(cls, geometry: SonarGeometry, cfg: AvoiderConfig) -> _Parts:
+        """The parts for this sonar and these settings (a configuration error raises)."""
+        polar = PolarMap(
+            geometry, cfg.representation, prior=cfg.prior, p_min=cfg.p_min, p_max=cfg.p_max
+        )
+        model = cfg.measurement
+        return cls(
+            geometry=geometry,
+            config=cfg,
+            map=polar,
+            propagators=tuple(Propagator(g.grid, cfg.motion) for g in polar.grids),
+            decider=DecisionMaker(
+                tuple(g.grid for g in polar.grids),
+                cfg.decision,
+                np.random.default_rng(cfg.decision.trajectory_seed),
+            ),
+            background=BackgroundEstimator(
+                geometry.n_beams,
+                geometry.n_bins,
+                cfg.background_time_constant_s,
+                min_pings=cfg.background_min_pings,
+                min_level_db=model.min_level_db,
+                max_level_db=model.max_level_db,
+            ),
+            attribution=CrossBeamAttribution.for_model(geometry, model),
+            adaptive=AdaptiveSensitivity(
+                geometry.n_beams,
+                target_rate=cfg.adaptive_target_rate,
+                default_db=max(model.sensitivity_db, _ADAPTIVE_MIN_DEFAULT_DB),
+                family=model.family,
+                lognormal_mean_offset_db=model.lognormal_mean_offset_db,
+            ),
+        )
+
+    def reset(self) -> None:
+        """Forget the map, the background, the adaptive statistics and the hysteresis."""
+        self.map.reset()
+        self.background.reset()
+        self.adaptive.reset()
+        self.decider.reset()
+
+
+@dataclass(eq=False)
+class _History:
+    """What one ping leaves for the next, besides the parts' own state.
+
+    Owned by the :class:`Avoider` (a fresh one at each :meth:`Avoider.reset`), read and
+    written by each :class:`_Step`.
+
+    Attributes
+    ----------
+    dead_count
+        Consecutive pings each beam has been dead or stuck, shape ``(n_beams,)``.
+    dead_count_any
+        Whether any ``dead_count`` is non-zero (the usual ping skips the count).
+    last_t
+        Time of the last ping taken (s), ``None`` before the first.
+    tau_residual
+        The part of the elapsed time the map has not yet been carried over (s): the
+        rounding of the propagation interval, carried on to the next ping.
+    last_good_ping_t
+        Time of the last ping that updated the map (s), for the ``BLIND`` flag.
+    last_speed
+        ``(time, speed)`` of the last navigation speed (s, m/s), for the decision while
+        the navigation gives none.
+    prev_levels
+        The last ping's levels, out-of-bounds samples marked NaN: a beam or a whole ping
+        equal to them is sent again.
+    prev_has_nan
+        Whether ``prev_levels`` may hold NaN (a copy with marks, not the ping's own array).
+    idle_pings
+        Pings since the last one with a usable new time.
+    """
+
+    dead_count: npt.NDArray[np.int64]
+    dead_count_any: bool = False
+    last_t: float | None = None
+    tau_residual: float = 0.0
+    last_good_ping_t: float | None = None
+    last_speed: tuple[float, float] | None = None
+    prev_levels: FloatArray | None = None
+    prev_has_nan: bool = False
+    idle_pings: int = 0
+
+    @classmethod
+    def fresh(cls, n_beams: int) -> _History:
+        """The history before the first ping."""
+        return cls(dead_count=np.zeros(n_beams, dtype=np.int64))
+
+    def restart_clock(self) -> None:
+        """Forget the times and the speed: the next ping starts a new clock."""
+        self.last_t = None
+        self.last_good_ping_t = None
+        self.last_speed = None
+        self.tau_residual = 0.0
 
 
 class _Step:
-    """One call of :meth:`Avoider.step`, with its health bookkeeping."""
+    """One call of :meth:`Avoider.step`: the ping's path, with its health bookkeeping.
+
+    It reads and writes the avoider's :class:`_History` and works its :class:`_Parts`;
+    its own attributes live for this one ping.
+    """
 
     def __init__(
         self,
-        avoider: Avoider,
+        parts: _Parts,
+        history: _History,
         ping: object,
         nav: NavState | None,
         waypoint: Waypoint | None,
         background_db: npt.ArrayLike | None,
     ) -> None:
-        self.av = avoider
-        self.cfg = avoider.config
+        self.parts = parts
+        self.history = history
+        self.cfg = parts.config
         self.ping = ping
         self.nav = nav
         self.waypoint = waypoint
@@ -571,7 +682,7 @@ class _Step:
         # bounds; whether the background in use has no NaN.
         self.clean = False
         self.background_complete = False
-        self.speed = avoider.config.nominal_speed_mps
+        self.speed = parts.config.nominal_speed_mps
 
     def flag(self, f: HealthFlag, message: str) -> None:
         self.flags |= f
@@ -579,49 +690,28 @@ class _Step:
 
     # ------------------------------------------------------------------ run
     def run(self) -> Decision:
-        av = self.av
+        """Check the ping → motion → propagate → screen the levels → update → decide."""
+        history = self.history
         levels, t = self._check_ping()
-        if t is not None and av._last_t is not None and av._last_t - t > self.cfg.gap_reset_s:
-            # Far older than the last ping: not a ping out of order but the clock jumping
-            # back. The time elapsed is unknown, as after a long gap: restart on the new
-            # clock from the prior (the background estimator needs increasing times).
-            self.flag(
-                HealthFlag.TIME_BACKWARDS,
-                f"clock jumped back from t={av._last_t:g} s to t={t:g} s: map and "
-                "background reset, restarting on the new clock",
-            )
-            av._map.reset()
-            av._background.reset()
-            av._last_t = av._last_good_ping_t = av._last_speed = None
-            av._tau_residual = 0.0
-        if t is None or (av._last_t is not None and t <= av._last_t):
-            av._idle_pings += 1
-            if t is not None and t == av._last_t:
-                self.flag(HealthFlag.PING_DUPLICATE, f"ping at t={t:g} s repeats the last one")
-            elif t is not None:
-                self.flag(
-                    HealthFlag.TIME_BACKWARDS,
-                    f"ping at t={t:g} s is older than the last one at t={av._last_t:g} s: ignored",
-                )
-            # Nothing can be done with this ping: decide again on the map as it stands.
-            t_now = av._last_t if av._last_t is not None else 0.0
-            self._motion(t_now)
-            return self._decide(t_now)
-        tau = 0.0 if av._last_t is None else t - av._last_t
-        av._last_t = t
-        av._idle_pings = 0
+        if t is not None:
+            self._restart_if_clock_jumped_back(t)
+        if t is None or (history.last_t is not None and t <= history.last_t):
+            return self._decide_without_ping(t)
+        tau = 0.0 if history.last_t is None else t - history.last_t
+        history.last_t = t
+        history.idle_pings = 0
         dist = self._motion(t)
         self._propagate(dist, tau)
         if levels is not None:
             screened = self._screen_levels(levels)
             if np.isfinite(screened).any():
                 self._update(screened, t)
-                av._last_good_ping_t = t
+                history.last_good_ping_t = t
         return self._decide(t)
 
     # --------------------------------------------------------------- checks
     def _check_ping(self) -> tuple[FloatArray | None, float | None]:
-        g = self.av.geometry
+        g = self.parts.geometry
         ping = self.ping
         if not isinstance(ping, Ping):
             self.flag(
@@ -637,127 +727,207 @@ class _Step:
             return None, ping.t_s
         return ping.level_db, ping.t_s
 
+    def _restart_if_clock_jumped_back(self, t: float) -> None:
+        """Far older than the last ping: not a ping out of order but the clock jumping back.
+
+        The time elapsed is unknown, as after a long gap: restart on the new clock from
+        the prior (the background estimator needs increasing times).
+        """
+        history, parts = self.history, self.parts
+        last = history.last_t
+        if last is not None and last - t > self.cfg.gap_reset_s:
+            self.flag(
+                HealthFlag.TIME_BACKWARDS,
+                f"clock jumped back from t={last:g} s to t={t:g} s: map and "
+                "background reset, restarting on the new clock",
+            )
+            parts.map.reset()
+            parts.background.reset()
+            history.restart_clock()
+
+    def _decide_without_ping(self, t: float | None) -> Decision:
+        """No usable new time (none, a repeat, an older one): decide again on the map."""
+        history = self.history
+        history.idle_pings += 1
+        if t is not None and t == history.last_t:
+            self.flag(HealthFlag.PING_DUPLICATE, f"ping at t={t:g} s repeats the last one")
+        elif t is not None:
+            self.flag(
+                HealthFlag.TIME_BACKWARDS,
+                f"ping at t={t:g} s is older than the last one at t={history.last_t:g} s: ignored",
+            )
+        t_now = history.last_t if history.last_t is not None else 0.0
+        self._motion(t_now)
+        return self._decide(t_now)
+
+    # -------------------------------------------------------- screen levels
     def _screen_levels(self, levels: FloatArray) -> FloatArray:
         """Mark missing, invalid, dead and noisy samples as NaN; count them.
 
         ``levels`` is the ping's read-only array; it is returned as it is when nothing is
-        to be marked (the usual ping), otherwise a copy with the marks.
+        to be marked (the usual ping), otherwise a copy with the marks. One screen per
+        fault, in this order (the health messages follow it).
         """
-        cfg, av, g = self.cfg, self.av, self.av.geometry
-        m = cfg.measurement
         row_min, row_max = levels.min(axis=1), levels.max(axis=1)  # NaN if a row has one
-        lo, hi = float(row_min.min()), float(row_max.max())
-        lv = levels
-        if lo >= m.min_level_db and hi <= m.max_level_db:  # False for NaN
-            # Every sample present and within bounds (the usual ping): no per-sample masks.
-            if m.saturation_db is not None and hi >= m.saturation_db:
-                self._count_saturated(lv, m.saturation_db)
-            dead_now = row_max - row_min <= 1e-9
-        else:
-            lv = levels.copy()
-            missing = np.isnan(lv)
-            with np.errstate(invalid="ignore"):
-                invalid = ~missing & ~((lv >= m.min_level_db) & (lv <= m.max_level_db))
-            if missing.any():
-                self.counts["missing"] = int(missing.sum())
-                self.flag(HealthFlag.LEVELS_MISSING, f"{self.counts['missing']} samples missing")
-            if invalid.any():
-                self.counts["invalid"] = int(invalid.sum())
-                self.flag(
-                    HealthFlag.LEVELS_INVALID,
-                    f"{self.counts['invalid']} samples infinite or outside "
-                    f"[{m.min_level_db:g}, {m.max_level_db:g}] dB",
-                )
-                lv[invalid] = np.nan
-            if m.saturation_db is not None:
-                self._count_saturated(lv, m.saturation_db)
-            # Dead or stuck beams: all missing, or constant over range.
-            finite = np.isfinite(lv)
-            with np.errstate(invalid="ignore"):
-                constant = np.nanmax(np.where(finite, lv, -np.inf), axis=1) - np.nanmin(
-                    np.where(finite, lv, np.inf), axis=1
-                )
-            dead_now = ~finite.any(axis=1) | (constant <= 1e-9)
-        # ... or identical to the last ping (NaN matching NaN).
-        resent = False
-        prev = av._prev_levels
-        if prev is not None:
-            same = lv == prev
-            if lv is not levels or av._prev_has_nan:
-                same |= np.isnan(lv) & np.isnan(prev)
-            same_rows = same.all(axis=1)
-            dead_now |= same_rows
-            if same_rows.all() and (lv is levels or np.isfinite(lv).any()):
-                # Every beam repeats the last ping bit for bit under a new time: a re-sent
-                # ping. Counting its evidence twice would make the map overconfident.
-                self.flag(
-                    HealthFlag.PING_DUPLICATE,
-                    "levels identical to the last ping's in every beam (re-sent): not used",
-                )
-                resent = True
-        # Kept as the last ping's: the ping's own read-only array, or a copy of the marks.
-        av._prev_levels = levels if lv is levels else lv.copy()
-        av._prev_has_nan = lv is not levels
-        if dead_now.any() or av._dead_count_any:
-            av._dead_count = np.where(dead_now, av._dead_count + 1, 0)
-            av._dead_count_any = bool(av._dead_count.any())
-            dead = av._dead_count >= cfg.dead_beam_pings
-            if dead.any():
-                self.dead = tuple(n for n, d in zip(g.beam_names, dead, strict=True) if d)
-                self.flag(
-                    HealthFlag.BEAM_DEAD, f"dead or stuck beams not used: {', '.join(self.dead)}"
-                )
-                lv = lv.copy() if lv is levels else lv
-                lv[dead] = np.nan
-        if resent:
+        lv = self._mark_out_of_bounds(levels, row_min, row_max)
+        self._count_saturated(lv, float(row_max.max()))
+        stuck = self._stuck_beams(lv, levels, row_min, row_max)
+        repeated, resent = self._repeats_last_ping(lv, levels)
+        lv = self._drop_dead_beams(lv, levels, stuck | repeated)
+        if resent:  # its evidence is in the map already
             lv = np.full_like(levels, np.nan)
-        if cfg.boat_noise_rejection and av._background.ready:
-            # Broadband noise is part of the background (H0), not an obstacle: the
-            # estimator learns every beam-ping as received, flagged or lifted, so that it
-            # catches up with lasting noise and the test below only covers its lag. Only
-            # the map reads the noise-screened levels.
-            self.background_levels = lv.copy()
-            lv = lv.copy() if lv is levels else lv
-            excess = np.where(np.isfinite(lv), lv - av._background.background_db_view(), np.nan)
-            finite = np.isfinite(excess)
-            whole = finite.all(axis=1)  # rows without a hole: the plain (fast) median
-            rows = finite.any(axis=1) & ~whole  # nanmedian warns on an all-NaN row
-            raised = np.full(g.n_beams, np.nan)
-            if whole.any():
-                raised[whole] = np.median(excess[whole], axis=1)
-            if rows.any():
-                raised[rows] = np.nanmedian(excess[rows], axis=1)
-            # Under H0 the median of a faded level sits 1.59 dB below the mean (10 log10 ln 2).
-            noisy = np.nan_to_num(raised, nan=-np.inf) + 1.59 > cfg.noise_rejection_db
-            # Weaker broadband noise (beyond 2.5 sigma of the median of n faded levels,
-            # sigma ~ 6.26 dB / sqrt(n)) is read against the raised floor of this beam-ping,
-            # so that it adds no evidence while an echo at one range still stands out.
-            mean_raise = np.nan_to_num(raised, nan=-np.inf) + 1.59
-            floor_db = 15.65 / np.sqrt(np.maximum(finite.sum(axis=1), 1))
-            lift = ~noisy & (mean_raise > floor_db)
-            lv[lift] -= mean_raise[lift, None]
-            if noisy.any():
-                self.noisy = tuple(n for n, d in zip(g.beam_names, noisy, strict=True) if d)
-                self.flag(
-                    HealthFlag.BEAM_NOISE,
-                    f"beams dominated by broadband noise not read as obstacles: "
-                    f"{', '.join(self.noisy)}",
-                )
-                lv[noisy] = np.nan
+        lv = self._reject_boat_noise(lv, levels)
         self.clean = lv is levels
         return lv
 
-    def _count_saturated(self, lv: FloatArray, saturation_db: float) -> None:
+    def _mark_out_of_bounds(
+        self, levels: FloatArray, row_min: FloatArray, row_max: FloatArray
+    ) -> FloatArray:
+        """Count missing samples; mark infinite ones and those outside the bounds as NaN.
+
+        ``row_min``, ``row_max`` are the levels' extremes per beam (NaN where one is
+        missing): every sample present and within bounds (the usual ping) returns
+        ``levels`` itself, without per-sample masks.
+        """
+        m = self.cfg.measurement
+        if float(row_min.min()) >= m.min_level_db and float(row_max.max()) <= m.max_level_db:
+            return levels  # (False for NaN)
+        lv = levels.copy()
+        missing = np.isnan(lv)
+        with np.errstate(invalid="ignore"):
+            invalid = ~missing & ~((lv >= m.min_level_db) & (lv <= m.max_level_db))
+        if missing.any():
+            self.counts["missing"] = int(missing.sum())
+            self.flag(HealthFlag.LEVELS_MISSING, f"{self.counts['missing']} samples missing")
+        if invalid.any():
+            self.counts["invalid"] = int(invalid.sum())
+            self.flag(
+                HealthFlag.LEVELS_INVALID,
+                f"{self.counts['invalid']} samples infinite or outside "
+                f"[{m.min_level_db:g}, {m.max_level_db:g}] dB",
+            )
+            lv[invalid] = np.nan
+        return lv
+
+    def _count_saturated(self, lv: FloatArray, peak_db: float) -> None:
+        """Count and flag the samples at or above saturation.
+
+        ``peak_db`` is the ping's largest level (NaN if one is missing): when it is
+        below saturation, nothing is counted.
+        """
+        saturation_db = self.cfg.measurement.saturation_db
+        if saturation_db is None or peak_db < saturation_db:
+            return
         with np.errstate(invalid="ignore"):
             n_sat = int(np.count_nonzero(lv >= saturation_db))
         if n_sat:
             self.counts["saturated"] = n_sat
             self.flag(HealthFlag.SATURATED, f"{n_sat} samples at or above saturation")
 
+    def _stuck_beams(
+        self, lv: FloatArray, levels: FloatArray, row_min: FloatArray, row_max: FloatArray
+    ) -> npt.NDArray[np.bool_]:
+        """The beams dead or stuck in this ping: all missing, or constant over range."""
+        if lv is levels:  # every sample present: the extremes per beam are the ping's
+            return row_max - row_min <= _STUCK_SPAN_DB
+        finite = np.isfinite(lv)
+        with np.errstate(invalid="ignore"):
+            span = np.nanmax(np.where(finite, lv, -np.inf), axis=1) - np.nanmin(
+                np.where(finite, lv, np.inf), axis=1
+            )
+        stuck: npt.NDArray[np.bool_] = ~finite.any(axis=1) | (span <= _STUCK_SPAN_DB)
+        return stuck
+
+    def _repeats_last_ping(
+        self, lv: FloatArray, levels: FloatArray
+    ) -> tuple[npt.NDArray[np.bool_], bool]:
+        """The beams identical to the last ping's (NaN matching NaN), and if all are.
+
+        Every beam repeating the last ping bit for bit under a new time is a re-sent
+        ping (flagged): counting its evidence twice would make the map overconfident. A
+        single repeating beam is a stuck one. Remembers these levels for the next ping:
+        the ping's own read-only array, or a copy of the marks.
+        """
+        history = self.history
+        repeated = np.zeros(self.parts.geometry.n_beams, dtype=np.bool_)
+        resent = False
+        prev = history.prev_levels
+        if prev is not None:
+            same = lv == prev
+            if lv is not levels or history.prev_has_nan:
+                same |= np.isnan(lv) & np.isnan(prev)
+            repeated = same.all(axis=1)
+            if repeated.all() and (lv is levels or np.isfinite(lv).any()):
+                self.flag(
+                    HealthFlag.PING_DUPLICATE,
+                    "levels identical to the last ping's in every beam (re-sent): not used",
+                )
+                resent = True
+        history.prev_levels = levels if lv is levels else lv.copy()
+        history.prev_has_nan = lv is not levels
+        return repeated, resent
+
+    def _drop_dead_beams(
+        self, lv: FloatArray, levels: FloatArray, dead_now: npt.NDArray[np.bool_]
+    ) -> FloatArray:
+        """Mark as NaN the beams dead or stuck for ``dead_beam_pings`` pings in a row."""
+        history = self.history
+        if not (dead_now.any() or history.dead_count_any):
+            return lv
+        history.dead_count = np.where(dead_now, history.dead_count + 1, 0)
+        history.dead_count_any = bool(history.dead_count.any())
+        dead = history.dead_count >= self.cfg.dead_beam_pings
+        if dead.any():
+            names = self.parts.geometry.beam_names
+            self.dead = tuple(n for n, d in zip(names, dead, strict=True) if d)
+            self.flag(HealthFlag.BEAM_DEAD, f"dead or stuck beams not used: {', '.join(self.dead)}")
+            lv = lv.copy() if lv is levels else lv
+            lv[dead] = np.nan
+        return lv
+
+    def _reject_boat_noise(self, lv: FloatArray, levels: FloatArray) -> FloatArray:
+        """Leave out beam-pings raised by broadband noise; read a weaker raise off them.
+
+        A raise of the beam-ping's level over range above ``noise_rejection_db`` marks
+        it NaN (flagged ``BEAM_NOISE``); a smaller but significant one (beyond 2.5
+        standard errors) is subtracted, so that it adds no evidence while an echo at one
+        range still stands out (``docs/replay.md``).
+        """
+        cfg, background = self.cfg, self.parts.background
+        if not (cfg.boat_noise_rejection and background.ready):
+            return lv
+        # Broadband noise is part of the background (H0), not an obstacle: the estimator
+        # learns every beam-ping as received, flagged or lifted, so that it catches up
+        # with lasting noise and the test below only covers its lag. Only the map reads
+        # the noise-screened levels.
+        self.background_levels = lv.copy()
+        lv = lv.copy() if lv is levels else lv
+        raise_db, n_levels = _broadband_raise_db(lv, background.background_db_view())
+        noisy = raise_db > cfg.noise_rejection_db
+        lift = ~noisy & (raise_db > _NOISE_RAISE_SIGNIFICANT_DB / np.sqrt(np.maximum(n_levels, 1)))
+        lv[lift] -= raise_db[lift, None]
+        if noisy.any():
+            names = self.parts.geometry.beam_names
+            self.noisy = tuple(n for n, d in zip(names, noisy, strict=True) if d)
+            self.flag(
+                HealthFlag.BEAM_NOISE,
+                f"beams dominated by broadband noise not read as obstacles: "
+                f"{', '.join(self.noisy)}",
+            )
+            lv[noisy] = np.nan
+        return lv
+
+    # ---------------------------------------------------------------- motion
     def _motion(self, t: float) -> MotionDistribution:
         """The velocity distribution for this interval; sets the speed for the decision."""
+        usable = self._usable_nav(t)
+        dist = motion_distribution_from_nav(usable, self.cfg.motion)
+        self.speed = self._decision_speed(usable, t)
+        return dist
+
+    def _usable_nav(self, t: float) -> NavState | None:
+        """The navigation if it is usable at ``t``, else ``None`` (and the fault flagged)."""
         cfg, nav = self.cfg, self.nav
-        usable: NavState | None = None
         if nav is None:
             self.flag(HealthFlag.NAV_MISSING, "no navigation: wide motion distributions")
         elif not isinstance(nav, NavState):
@@ -779,18 +949,23 @@ class _Step:
                 HealthFlag.NAV_IMPLAUSIBLE, f"implausible navigation {bad}: wide distributions"
             )
         else:
-            usable = nav
-        dist = motion_distribution_from_nav(usable, cfg.motion)
-        av = self.av
+            return nav
+        return None
+
+    def _decision_speed(self, usable: NavState | None, t: float) -> float:
+        """The navigation's speed, else the last one for a while, else the nominal one.
+
+        Remembers the navigation's speed; clipped to ``[0, decision.max_speed_mps]``.
+        """
+        cfg, history = self.cfg, self.history
         if usable is not None and usable.speed_mps is not None:
             speed = float(usable.speed_mps)
-            av._last_speed = (t, speed)
-        elif av._last_speed is not None and t - av._last_speed[0] < 5.0:
-            speed = av._last_speed[1]
+            history.last_speed = (t, speed)
+        elif history.last_speed is not None and t - history.last_speed[0] < _SPEED_MEMORY_S:
+            speed = history.last_speed[1]
         else:
             speed = cfg.nominal_speed_mps
-        self.speed = min(max(speed, 0.0), cfg.decision.max_speed_mps)
-        return dist
+        return min(max(speed, 0.0), cfg.decision.max_speed_mps)
 
     def _implausible(self, nav: NavState) -> str | None:
         """The first implausible field as ``name=value``, or ``None``.
@@ -798,8 +973,9 @@ class _Step:
         Spreads are limits too: a huge std would spread the map over kilometres.
         """
         cfg = self.cfg
-        if nav.speed_mps is not None and not -0.5 <= nav.speed_mps <= cfg.max_speed_mps:
-            return f"speed_mps={nav.speed_mps:g}"
+        speed = nav.speed_mps
+        if speed is not None and not _LOWEST_PLAUSIBLE_SPEED_MPS <= speed <= cfg.max_speed_mps:
+            return f"speed_mps={speed:g}"
         limits = (
             ("yaw_rate_rps", cfg.max_rate_rps),
             ("pitch_rate_rps", cfg.max_rate_rps),
@@ -817,9 +993,10 @@ class _Step:
                 return f"{name}={v:g}"
         return None
 
-    # ----------------------------------------------------------------- work
+    # ------------------------------------------------------------- propagate
     def _propagate(self, dist: MotionDistribution, tau: float) -> None:
-        av, cfg = self.av, self.cfg
+        """Carry the map over ``tau`` s; after a gap, age it toward the prior or reset it."""
+        cfg, parts = self.cfg, self.parts
         if tau <= 0.0:
             return
         if tau > cfg.gap_reset_s:
@@ -828,38 +1005,48 @@ class _Step:
                 f"{tau:.3g} s since the last ping (> {cfg.gap_reset_s:g} s): "
                 "map reset to the prior",
             )
-            av._map.reset()
-            av._tau_residual = 0.0
+            parts.map.reset()
+            self.history.tau_residual = 0.0
             return
-        # The interval the map is carried over, on a lattice of ``quantum`` with the rounding
-        # carried to the next ping (error diffusion): a jittering ping clock then meets the
-        # same few intervals, so the motion operators it needs recur and stay cached, while
-        # the map is never more than half a quantum (one lattice step of displacement at the
-        # highest plausible speed) behind or ahead of the pings' own time.
-        quantum = cfg.interval_quantum_s
-        carried = tau + av._tau_residual
-        tau_q = max(0.0, round(carried / quantum) * quantum)
-        av._tau_residual = carried - tau_q
+        tau_q = self._quantised_interval(tau)
         if tau_q > 0.0:
-            for grid, prop in zip(av._map.grids, av._propagators, strict=True):
+            for grid, prop in zip(parts.map.grids, parts.propagators, strict=True):
                 # The map's own state and distribution: valid by construction, not re-checked.
                 p = prop.propagate(
                     grid.probability(copy=False), dist, tau_q, cfg.prior, check=False
                 )
                 grid.set_probability(p, check=False)
-        interval = av.geometry.ping_interval_s
+        interval = parts.geometry.ping_interval_s
         if tau > cfg.gap_pings * interval:
             factor = math.exp(-(tau - interval) / cfg.aging_time_constant_s)
             self.flag(
                 HealthFlag.TIME_GAP,
                 f"{tau:.3g} s since the last ping: map aged toward the prior (x{factor:.3g})",
             )
-            for grid in av._map.grids:
+            for grid in parts.map.grids:
                 lo = grid.prior_log_odds
                 grid.set_log_odds(lo + (grid.log_odds - lo) * factor)
 
-    def _background_for(self, levels: FloatArray) -> FloatArray | None:
-        av, cfg, g = self.av, self.cfg, self.av.geometry
+    def _quantised_interval(self, tau: float) -> float:
+        """The interval the map is carried over: ``tau`` plus the rest, on a lattice.
+
+        The lattice is ``interval_quantum_s``, with the rounding carried to the next ping
+        (error diffusion): a jittering ping clock then meets the same few intervals, so
+        the motion operators it needs recur and stay cached, while the map is never more
+        than half a quantum (one lattice step of displacement at the highest plausible
+        speed) behind or ahead of the pings' own time.
+        """
+        history = self.history
+        quantum = self.cfg.interval_quantum_s
+        carried = tau + history.tau_residual
+        tau_q = max(0.0, round(carried / quantum) * quantum)
+        history.tau_residual = carried - tau_q
+        return tau_q
+
+    # ---------------------------------------------------------------- update
+    def _background_for(self) -> FloatArray | None:
+        """The background (H0) the likelihood reads, or ``None`` while it warms up."""
+        cfg, g, background = self.cfg, self.parts.geometry, self.parts.background
         if cfg.background == "model" and self.model_background is not None:
             try:  # any object: a malformed background is flagged, never raised
                 raw = np.asarray(self.model_background)
@@ -875,17 +1062,18 @@ class _Step:
             )
         elif cfg.background == "model":
             self.flag(HealthFlag.BACKGROUND_INVALID, "no background supplied: the estimate is used")
-        if not av._background.ready:
+        if not background.ready:
             return None
-        self.background_complete = av._background.complete
-        bg = av._background.background_db_view()
+        self.background_complete = background.complete
+        bg = background.background_db_view()
         if cfg.background_dilation_bins:
             return dilated_background_db(bg, cfg.background_dilation_bins)
         return bg
 
     def _update(self, levels: FloatArray, t: float) -> None:
-        av, cfg = self.av, self.cfg
-        bg = self._background_for(levels)
+        """Add the ping's evidence to the map; let the background learn the ping."""
+        cfg = self.cfg
+        bg = self._background_for()
         if bg is None:
             self.flag(
                 HealthFlag.BACKGROUND_WARMUP,
@@ -894,52 +1082,64 @@ class _Step:
             )
             exclude = None
         else:
-            model = cfg.measurement
-            adaptive = cfg.adaptive_sensitivity and av._adaptive.ready
-            sens = av._adaptive.sensitivity_db[:, np.newaxis] if adaptive else model.sensitivity_db
-            # The screened levels are NaN or within the model's bounds: valid wherever
-            # the background is known too (the checks of log_likelihood_ratio hold). A
-            # clean ping on a complete background is valid everywhere.
-            valid: npt.NDArray[np.bool_] | None = None
-            if not (self.clean and self.background_complete):
-                valid = ~np.isnan(levels)
-                valid &= ~np.isnan(bg)
-            sat = model.saturation_db
-            saturated: npt.NDArray[np.bool_] | None = None
-            if sat is not None:
-                saturated = levels >= sat if valid is None else valid & (levels >= sat)
-            llr = llr_values(levels, bg, model, sens, valid, saturated)
-            if cfg.adaptive_sensitivity:
-                av._adaptive.update(levels, bg, t)
-            evidence = llr
-            if av._attribution is not None:
-                # Leakage of a bright echo into the other beams is explained by the
-                # patterns: it is no evidence for their sectors.
-                evidence = av._attribution.evidence(levels, bg, model, sens, valid, saturated, llr)
-            # Zero where not valid: adding it changes nothing, so no mask is needed.
-            av._map.add_beam_log_likelihood_ratio(evidence, check=False)
-            # Do not learn as background what the ping itself says is an obstacle. Only
-            # strong evidence is left out (an H0 sample passes 5 nats with probability
-            # about 2.5e-4 at 7 dB), so the estimate is not biased low. The per-beam
-            # evidence decides: leakage is not background either.
-            exclude = llr > _EXCLUDE_LLR
+            exclude = self._add_evidence(levels, bg, t)
         learn = levels if self.background_levels is None else self.background_levels
-        av._background.update(learn, t, exclude=exclude, check=False)
+        self.parts.background.update(learn, t, exclude=exclude, check=False)
 
+    def _add_evidence(self, levels: FloatArray, bg: FloatArray, t: float) -> npt.NDArray[np.bool_]:
+        """The Bayes update of the map with the ping; returns the samples read as obstacles.
+
+        Those samples (log-likelihood ratio above ``_EXCLUDE_LLR``) are not learnt as
+        background.
+        """
+        parts, model = self.parts, self.cfg.measurement
+        adaptive = self.cfg.adaptive_sensitivity and parts.adaptive.ready
+        sens = parts.adaptive.sensitivity_db[:, np.newaxis] if adaptive else model.sensitivity_db
+        # The screened levels are NaN or within the model's bounds: valid wherever the
+        # background is known too (the checks of log_likelihood_ratio hold). A clean
+        # ping on a complete background is valid everywhere.
+        valid: npt.NDArray[np.bool_] | None = None
+        if not (self.clean and self.background_complete):
+            valid = ~np.isnan(levels)
+            valid &= ~np.isnan(bg)
+        sat = model.saturation_db
+        saturated: npt.NDArray[np.bool_] | None = None
+        if sat is not None:
+            saturated = levels >= sat if valid is None else valid & (levels >= sat)
+        llr = llr_values(levels, bg, model, sens, valid, saturated)
+        if self.cfg.adaptive_sensitivity:
+            parts.adaptive.update(levels, bg, t)
+        evidence = llr
+        if parts.attribution is not None:
+            # Leakage of a bright echo into the other beams is explained by the patterns:
+            # it is no evidence for their sectors.
+            evidence = parts.attribution.evidence(levels, bg, model, sens, valid, saturated, llr)
+        # Zero where not valid: adding it changes nothing, so no mask is needed.
+        parts.map.add_beam_log_likelihood_ratio(evidence, check=False)
+        # Do not learn as background what the ping itself says is an obstacle. Only strong
+        # evidence is left out (an H0 sample passes 5 nats with probability about 2.5e-4
+        # at 7 dB), so the estimate is not biased low. The per-beam evidence decides:
+        # leakage is not background either.
+        exclude: npt.NDArray[np.bool_] = llr > _EXCLUDE_LLR
+        return exclude
+
+    # ---------------------------------------------------------------- decide
     def _decide(self, t: float) -> Decision:
-        av, cfg = self.av, self.cfg
-        idle_s = av._idle_pings * av.geometry.ping_interval_s  # pings without a usable time
-        if av._last_good_ping_t is None or t - av._last_good_ping_t + idle_s > cfg.blind_after_s:
+        """Choose on the map as it stands; the decision carries this step's health."""
+        parts, history = self.parts, self.history
+        idle_s = history.idle_pings * parts.geometry.ping_interval_s  # pings without a usable time
+        last_good = history.last_good_ping_t
+        if last_good is None or t - last_good + idle_s > self.cfg.blind_after_s:
             self.flag(HealthFlag.BLIND, "no usable ping recently: deciding on the aged map")
         relative = self._relative_waypoint()
-        result: DecisionResult = av._decider.choose(
-            tuple(grid.probability(copy=False) for grid in av._map.grids),
+        result: DecisionResult = parts.decider.choose(
+            tuple(grid.probability(copy=False) for grid in parts.map.grids),
             self.speed,
             relative,
             plan=self._helm_plan(relative),
             check=False,
         )
-        decision = Decision(
+        return Decision(
             t_s=t,
             action=result.action,
             takeover=result.takeover,
@@ -958,7 +1158,6 @@ class _Step:
             plan_collision_probability=result.plan_collision_probability,
             side_reversals=result.side_reversals,
         )
-        return decision
 
     def _helm_plan(self, relative: tuple[float, float] | None) -> HelmPlan | None:
         """The helm's plan relative to the vehicle, from a usable waypoint (else ``None``).
@@ -976,7 +1175,7 @@ class _Step:
         track = wp.track_heading_rad
         if track is None:
             return HelmPlan(dyaw, 0.0, math.inf, dpitch)
-        lookahead = 10.0 if wp.lookahead_m is None else wp.lookahead_m
+        lookahead = _DEFAULT_LOOKAHEAD_M if wp.lookahead_m is None else wp.lookahead_m
         if not (
             is_finite_real(track)
             and is_finite_real(wp.cross_track_m)
@@ -992,7 +1191,8 @@ class _Step:
         rel = (track % two_pi - nav.heading_rad % two_pi + math.pi) % two_pi - math.pi
         # Far from the line the cross-track is capped (the guidance heads for it at about
         # 90 deg from the line anyway); the plan's cache stays bounded.
-        cross = max(-4.0 * lookahead, min(4.0 * lookahead, float(wp.cross_track_m)))
+        cap = _CROSS_TRACK_CAP_LOOKAHEADS * lookahead
+        cross = max(-cap, min(cap, float(wp.cross_track_m)))
         return HelmPlan(rel, cross, float(lookahead), dpitch)
 
     def _relative_waypoint(self) -> tuple[float, float] | None:
@@ -1015,3 +1215,25 @@ class _Step:
         dyaw = (wp.heading_rad % two_pi - nav.heading_rad % two_pi + math.pi) % two_pi - math.pi
         dpitch = wp.pitch_rad - (nav.pitch_rad or 0.0)
         return dyaw, max(-math.pi / 2, min(math.pi / 2, dpitch))
+
+
+def _broadband_raise_db(
+    lv: FloatArray, background_db: FloatArray
+) -> tuple[FloatArray, npt.NDArray[np.intp]]:
+    """Each beam-ping's broadband raise over the background (dB), and its levels' count.
+
+    The raise is the median over range of the levels' excess over the background plus
+    :data:`_FADED_MEDIAN_BELOW_MEAN_DB` (``-inf`` for a beam without a level): an echo a
+    few bins long does not move the median, broadband noise does.
+    """
+    excess = np.where(np.isfinite(lv), lv - background_db, np.nan)
+    finite = np.isfinite(excess)
+    whole = finite.all(axis=1)  # rows without a hole: the plain (fast) median
+    rows = finite.any(axis=1) & ~whole  # nanmedian warns on an all-NaN row
+    median = np.full(lv.shape[0], np.nan)
+    if whole.any():
+        median[whole] = np.median(excess[whole], axis=1)
+    if rows.any():
+        median[rows] = np.nanmedian(excess[rows], axis=1)
+    raise_db: FloatArray = np.nan_to_num(median, nan=-np.inf) + _FADED_MEDIAN_BELOW_MEAN_DB
+    return raise_db, finite.sum(axis=1)

@@ -62,4 +62,4 @@ def test_interval_rounding_carries_the_rest_to_the_next_ping() -> None:
         t += 0.1 + 0.002 * rng.standard_normal()
         av.step(Ping(t, levels), NavState(t_s=t, speed_mps=1.5))
         # Never more than half a quantum between the map's time and the pings'.
-        assert abs(av._tau_residual) <= quantum / 2 + 1e-12
+        assert abs(av._history.tau_residual) <= quantum / 2 + 1e-12
