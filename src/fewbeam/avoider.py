@@ -790,8 +790,9 @@ class _Step:
         ``levels`` itself, without per-sample masks.
         """
         m = self.cfg.measurement
+        # False when a sample is missing: the extremes are NaN.
         if float(row_min.min()) >= m.min_level_db and float(row_max.max()) <= m.max_level_db:
-            return levels  # (False for NaN)
+            return levels
         lv = levels.copy()
         missing = np.isnan(lv)
         with np.errstate(invalid="ignore"):
