@@ -478,6 +478,20 @@ class Avoider:
         return self._parts.map
 
     @property
+    def propagators(self) -> tuple[Propagator, ...]:
+        """The motion propagators, one per grid of the map (their operator caches).
+
+        For tools that warm or time the caches (``fewbeam bench``): they hold no per-ping
+        state but their caches, so sharing them does not change the avoider's decisions.
+        """
+        return self._parts.propagators
+
+    @property
+    def decision_maker(self) -> DecisionMaker:
+        """The decision maker (its swept-cell operator cache and its hysteresis)."""
+        return self._parts.decider
+
+    @property
     def background_db(self) -> FloatArray:
         """The current background estimate (H0), shape ``(n_beams, n_bins)``."""
         return self._parts.background.background_db

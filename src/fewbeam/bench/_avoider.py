@@ -237,17 +237,16 @@ class AvoiderParts:
         )
         # The operator caches of an avoider already warmed up are shared when given (its
         # propagators and decision maker hold no per-ping state but caches and hysteresis).
-        props = getattr(share, "_propagators", None)
-        decider = getattr(share, "_decider", None)
-        if not (isinstance(props, tuple) and isinstance(decider, DecisionMaker)):
-            props = tuple(Propagator(g.grid, cfg.motion) for g in self.map.grids)
-            decider = DecisionMaker(
+        if share is not None:
+            self.props: tuple[Propagator, ...] = share.propagators
+            self.decider: DecisionMaker = share.decision_maker
+        else:
+            self.props = tuple(Propagator(g.grid, cfg.motion) for g in self.map.grids)
+            self.decider = DecisionMaker(
                 tuple(g.grid for g in self.map.grids),
                 cfg.decision,
                 np.random.default_rng(cfg.decision.trajectory_seed),
             )
-        self.props: tuple[Propagator, ...] = props
-        self.decider: DecisionMaker = decider
         self.background = BackgroundEstimator(
             geometry.n_beams,
             geometry.n_bins,
@@ -418,16 +417,8 @@ def _warm(av: Avoider, seq: StepSequence) -> None:
 
     As a vehicle's first minutes at sea would: translation operators (and their stacks)
     for each ping's lattice corners, the decision's swept-cell operators for each speed.
-    Without access to the parts, the whole sequence is stepped once instead.
     """
-    props = getattr(av, "_propagators", None)
-    decider = getattr(av, "_decider", None)
-    if not (isinstance(props, tuple) and isinstance(decider, DecisionMaker)):
-        for nav, ping in zip(seq.navs, seq.pings(), strict=True):
-            av.step(ping, nav, WAYPOINT)
-        av.reset()
-        return
-    cfg = av.config
+    props, decider, cfg = av.propagators, av.decision_maker, av.config
     for prev, nav in zip(seq.navs[:-1], seq.navs[1:], strict=True):
         dist = motion_distribution_from_nav(nav, cfg.motion)
         for prop in props:
