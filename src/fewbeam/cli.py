@@ -361,6 +361,7 @@ def cmd_campaign(
         raise InputError(f"--workers: expected an integer >= 0 (got {workers})")
     with _entry_point("campaign"):
         from fewbeam.campaign import load_campaign, rich_progress, run_campaign
+        from fewbeam.plots import campaign_figures
 
     spec = load_campaign(campaign)  # validates before anything is written
     out_dir = out if out is not None else Path("runs") / Path(campaign).stem
@@ -372,6 +373,7 @@ def cmd_campaign(
             scheduler=scheduler,
             progress=progress,
             only=list(only) or None,
+            figures=campaign_figures,
         )
     _stdout().print(str(result))
     return EXIT_OK if result.complete else EXIT_FAILURE

@@ -14,6 +14,7 @@ from hypothesis import strategies as st
 
 from fewbeam.campaign import layout_order, read_results, run_campaign, summarise, wilson_interval
 from fewbeam.errors import FileFormatError
+from fewbeam.plots import campaign_figures
 
 pytestmark = pytest.mark.tools
 
@@ -58,7 +59,7 @@ def test_layouts_sort_by_beam_count() -> None:
 
 def test_summary_counts_agree_with_the_rows(tmp_path: Path) -> None:
     c = toy_campaign(n_enc=30)
-    result = run_campaign(c, tmp_path, workers=0, run_function=toy_run)
+    result = run_campaign(c, tmp_path, workers=0, run_function=toy_run, figures=campaign_figures)
     assert result.summary_path is not None
     assert result.report_path is not None
     summary = json.loads(result.summary_path.read_text(encoding="utf-8"))

@@ -17,6 +17,7 @@ from fewbeam.campaign import (
     wilson_interval,
 )
 from fewbeam.errors import CampaignError, ConfigError, InputError
+from fewbeam.plots import campaign_figures
 
 pytestmark = pytest.mark.tools
 
@@ -25,7 +26,7 @@ pytestmark = pytest.mark.tools
 def toy_serial(tmp_path_factory: pytest.TempPathFactory) -> Path:
     """The analytic toy campaign (avoidance off), serially through the real closed loop."""
     out = tmp_path_factory.mktemp("toy") / "serial"
-    result = run_campaign(toy_campaign(n_enc=10), out, workers=0)
+    result = run_campaign(toy_campaign(n_enc=10), out, workers=0, figures=campaign_figures)
     assert result.complete
     assert result.n_errors == 0
     return out

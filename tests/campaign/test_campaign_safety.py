@@ -38,6 +38,7 @@ from fewbeam.campaign._plan import (
 )
 from fewbeam.campaign._safety import TARGETS, safety_markdown, safety_summary
 from fewbeam.errors import ConfigError
+from fewbeam.plots import campaign_figures
 from fewbeam.scenario._metrics import side_reversals
 from fewbeam.threshold import ThresholdConfig
 
@@ -466,7 +467,7 @@ def test_a_tiny_safety_campaign_end_to_end(tmp_path: Path) -> None:
     )
     t["factors"] = {"grid": {"avoider": ["default", "paper", "threshold", "none"]}}
     c = campaign_from_dict(t, "tiny.toml")
-    result = run_campaign(c, tmp_path, workers=0)
+    result = run_campaign(c, tmp_path, workers=0, figures=campaign_figures)
     assert result.targets is not None
     assert sum(result.targets) == len(TARGETS)
     assert "safety targets:" in str(result)

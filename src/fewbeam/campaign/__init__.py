@@ -17,7 +17,13 @@ Examples
 (800, 'c0000-e000000')
 """
 
-from fewbeam.campaign._analysis import layout_order, summarise, wilson_interval, write_analysis
+from fewbeam.campaign._analysis import (
+    CampaignFigures,
+    layout_order,
+    summarise,
+    wilson_interval,
+    write_analysis,
+)
 from fewbeam.campaign._avoidability import (
     Avoidability,
     TurnResponse,
@@ -64,6 +70,7 @@ __all__ = [
     "TARGET_KINDS",
     "Avoidability",
     "Campaign",
+    "CampaignFigures",
     "CampaignProgress",
     "CampaignResult",
     "Encounter",

@@ -17,9 +17,9 @@ from __future__ import annotations
 
 import math
 import re
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import Any
+from typing import Any, Protocol
 
 import numpy as np
 import numpy.typing as npt
@@ -32,7 +32,28 @@ from fewbeam.campaign._rates import wilson_interval
 from fewbeam.campaign._safety import safety_markdown, safety_summary
 from fewbeam.io import write_json_atomic, write_text_atomic
 
-__all__ = ["layout_order", "summarise", "wilson_interval", "write_analysis"]
+__all__ = ["CampaignFigures", "layout_order", "summarise", "wilson_interval", "write_analysis"]
+
+
+class CampaignFigures(Protocol):
+    """Writes a campaign's figures into ``out_dir`` and returns them, name → path.
+
+    :func:`fewbeam.plots.campaign_figures` is one; the ``fewbeam campaign`` command hands it
+    to :func:`~fewbeam.campaign.run_campaign`, so the analysis draws nothing itself.
+
+    Parameters
+    ----------
+    table
+        The campaign's rows (``results.parquet``).
+    summary
+        The campaign's summary (``summary.json``'s content).
+    out_dir
+        The folder for the figures (created by the function).
+    """
+
+    def __call__(
+        self, table: pa.Table, summary: Mapping[str, Any], out_dir: str | Path
+    ) -> Mapping[str, Path]: ...
 
 
 def layout_order(layouts: Sequence[str]) -> list[str]:
@@ -293,16 +314,22 @@ def _error_lines(table: pa.Table, limit: int = 20) -> list[str]:
 
 
 def write_analysis(
-    campaign: Campaign, table: pa.Table, out_dir: Path, *, figures: bool = True
+    campaign: Campaign,
+    table: pa.Table,
+    out_dir: Path,
+    *,
+    figures: CampaignFigures | None = None,
 ) -> tuple[Path, Path]:
-    """Write ``summary.json``, ``figures/*.png`` and ``report.md``; returns the two paths."""
+    """Write ``summary.json``, the figures and ``report.md``; returns the two paths.
+
+    ``figures`` draws the figures into ``out_dir / "figures"`` (e.g.
+    :func:`fewbeam.plots.campaign_figures`); without it the report links none.
+    """
     summary = summarise(campaign, table)
     summary_path = write_json_atomic(out_dir / "summary.json", summary)
     written: dict[str, str] = {}
-    if figures and table.num_rows:
-        from fewbeam.plots import campaign_figures
-
-        paths = campaign_figures(table, summary, out_dir / "figures")
+    if figures is not None and table.num_rows:
+        paths = figures(table, summary, out_dir / "figures")
         written = {k: str(p.relative_to(out_dir)) for k, p in paths.items()}
     text = report_markdown(summary, written)
     errors = _error_lines(table)

@@ -28,6 +28,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from fewbeam.campaign._analysis import CampaignFigures, write_analysis
 from fewbeam.campaign._config import Campaign
 from fewbeam.campaign._load import campaign_fingerprint, load_campaign
 from fewbeam.campaign._plan import cell_values, parse_run_id, run_id, run_indices
@@ -354,6 +355,7 @@ def run_campaign(
     run_function: RunFunction | None = None,
     only: Sequence[str | int] | None = None,
     analyse: bool = True,
+    figures: CampaignFigures | None = None,
 ) -> CampaignResult:
     """Run the missing runs of a campaign, write their rows as they finish, then analyse.
 
@@ -380,7 +382,10 @@ def run_campaign(
     only
         Run just these runs (ids or indices), whether done or not, and rewrite their rows.
     analyse
-        Write ``summary.json``, figures and ``report.md`` when every run is done.
+        Write ``summary.json`` and ``report.md`` when every run is done.
+    figures
+        With ``analyse``, draws the figures into ``figures/`` (e.g.
+        :func:`fewbeam.plots.campaign_figures`, as ``fewbeam campaign`` does); none without.
 
     Returns
     -------
@@ -436,9 +441,7 @@ def run_campaign(
     summary = report = None
     targets: tuple[int, int, int] | None = None
     if analyse and n_have == total:
-        from fewbeam.campaign._analysis import write_analysis
-
-        summary, report = write_analysis(c, table, out)
+        summary, report = write_analysis(c, table, out, figures=figures)
         if "avoider" in c.grid_factors or "avoider" in c.random_factors:
             met = [t["met"] for t in json.loads(summary.read_text("utf-8"))["safety"]["targets"]]
             targets = (met.count(True), met.count(False), met.count(None))
