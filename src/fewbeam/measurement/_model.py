@@ -17,7 +17,7 @@ from __future__ import annotations
 import math
 import numbers
 from dataclasses import dataclass
-from typing import Literal
+from typing import Literal, get_args
 
 from fewbeam.checks import finite_real
 from fewbeam.errors import ConfigError
@@ -166,10 +166,10 @@ class MeasurementModel:
             )
         if self.sensitivity_db < 0.0:
             raise ConfigError(f"must be >= 0 dB, got {self.sensitivity_db}", key="sensitivity_db")
-        if self.family not in ("exponential", "lognormal"):
-            raise ConfigError(
-                f"must be 'exponential' or 'lognormal', got {self.family!r}", key="family"
-            )
+        families = get_args(Family)
+        if self.family not in families:
+            names = " or ".join(repr(f) for f in families)
+            raise ConfigError(f"must be {names}, got {self.family!r}", key="family")
         if self.lognormal_sigma_db <= 0.0:
             raise ConfigError(
                 f"must be > 0 dB, got {self.lognormal_sigma_db}", key="lognormal_sigma_db"
