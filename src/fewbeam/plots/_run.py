@@ -18,7 +18,13 @@ import numpy.typing as npt
 
 from fewbeam.io import RunLog, atomic_path
 from fewbeam.map import PolarGrid
-from fewbeam.plots._style import ACTION_STYLE, HELM_LABEL, add_polar_axes, new_figure
+from fewbeam.plots._style import (
+    ACTION_STYLE,
+    HELM_LABEL,
+    add_polar_axes,
+    new_figure,
+    thermal_colormap,
+)
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
@@ -141,9 +147,7 @@ def plot_map_slices(
     """
     from matplotlib.colors import LogNorm
 
-    from fewbeam.plots._simulation import _cmocean
-
-    cmap = _cmocean().cm.thermal
+    cmap = thermal_colormap()
     by_kind = {g.kind: g for g in grids}
     if "3d" in occupancy:
         g3 = by_kind["3d"]

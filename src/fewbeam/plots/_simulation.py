@@ -14,7 +14,7 @@ import numpy as np
 import numpy.typing as npt
 
 from fewbeam.errors import InputError
-from fewbeam.plots._style import HELM_LABEL, action_colour, new_figure
+from fewbeam.plots._style import HELM_LABEL, action_colour, new_figure, thermal_colormap
 from fewbeam.sonar import SonarGeometry
 
 if TYPE_CHECKING:
@@ -25,16 +25,6 @@ if TYPE_CHECKING:
 __all__ = ["plot_echogram", "plot_level_breakdown"]
 
 FloatArray = npt.NDArray[np.float64]
-
-
-def _cmocean() -> Any:
-    """Import cmocean, which builds its colour maps with an argument matplotlib 3.11 deprecates."""
-    import warnings
-
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", DeprecationWarning)
-        import cmocean
-    return cmocean
 
 
 def _beam_rows(geometry: SonarGeometry, beams: Sequence[str | int] | None) -> list[int]:
@@ -105,7 +95,7 @@ def plot_echogram(
     >>> len(f.axes) >= 1
     True
     """
-    cmocean = _cmocean()
+    cmap = thermal_colormap()
 
     t, z = _echogram_input(ping_times_s, level_db, geometry, commands)
     rows = _beam_rows(geometry, beams)
@@ -130,7 +120,7 @@ def plot_echogram(
             t_edges,
             r_edges,
             np.ma.masked_invalid(z[:, row, :].T),
-            cmap=cmocean.cm.thermal,
+            cmap=cmap,
             vmin=lo,
             vmax=hi,
             shading="flat",

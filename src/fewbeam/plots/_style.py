@@ -1,14 +1,23 @@
-"""Shared figure style: one colour per avoidance command, in every figure; new figures."""
+"""Shared figure style: one colour per avoidance command, in every figure; the level and
+probability colour map; new figures."""
 
 from __future__ import annotations
 
 from typing import TYPE_CHECKING, cast
 
 if TYPE_CHECKING:
+    from matplotlib.colors import Colormap
     from matplotlib.figure import Figure
     from matplotlib.projections.polar import PolarAxes
 
-__all__ = ["ACTION_STYLE", "HELM_LABEL", "action_colour", "add_polar_axes", "new_figure"]
+__all__ = [
+    "ACTION_STYLE",
+    "HELM_LABEL",
+    "action_colour",
+    "add_polar_axes",
+    "new_figure",
+    "thermal_colormap",
+]
 
 #: Marker and colour of each avoidance command (port blue, starboard red, as the paper).
 ACTION_STYLE: dict[str, tuple[str, str]] = {
@@ -51,3 +60,17 @@ def new_figure(figsize: tuple[float, float]) -> Figure:
 def add_polar_axes(fig: Figure, nrows: int, ncols: int, index: int) -> PolarAxes:
     """``fig.add_subplot(nrows, ncols, index, projection="polar")``, typed as polar axes."""
     return cast("PolarAxes", fig.add_subplot(nrows, ncols, index, projection="polar"))
+
+
+def thermal_colormap() -> Colormap:
+    """cmocean's ``thermal`` colour map, of every level and occupancy figure.
+
+    cmocean is imported here, not at import, silencing the DeprecationWarning matplotlib
+    3.11 gives for an argument cmocean builds its colour maps with.
+    """
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", DeprecationWarning)
+        import cmocean
+    return cast("Colormap", cmocean.cm.thermal)

@@ -4,7 +4,10 @@ The paper's post-processing, as a tool: :func:`replay_log` re-runs the avoider o
 a :class:`fewbeam.io.RunLog`'s pings and navigation once per :class:`ReplaySetting`
 (a sensitivity and avoider overrides) and returns each setting's decisions and metrics;
 :func:`replay` reads a run log or a ROS 2 bag and writes ``summary.json`` and figures;
-:func:`replay_command` is what ``fewbeam replay`` calls. See ``docs/replay.md``.
+:func:`replay_command` is what ``fewbeam replay`` calls. The figures of a
+:class:`ReplayResult` are :func:`plot_replay_paths`, :func:`plot_replay_echogram`,
+:func:`plot_replay_maps` and :func:`plot_replay_detection`; :func:`replay_figures` writes
+them all. See ``docs/replay.md``.
 """
 
 from fewbeam.replay._command import (
@@ -24,6 +27,13 @@ from fewbeam.replay._core import (
     planner_waypoints,
     replay_log,
     truth_view,
+)
+from fewbeam.replay._figures import (
+    plot_replay_detection,
+    plot_replay_echogram,
+    plot_replay_maps,
+    plot_replay_paths,
+    replay_figures,
 )
 from fewbeam.replay._metrics import decision_metrics, in_corridor_ned
 from fewbeam.replay._settings import (
@@ -53,8 +63,13 @@ __all__ = [
     "paper_comparison",
     "parse_sets",
     "planner_waypoints",
+    "plot_replay_detection",
+    "plot_replay_echogram",
+    "plot_replay_maps",
+    "plot_replay_paths",
     "replay",
     "replay_command",
+    "replay_figures",
     "replay_log",
     "replay_summary",
     "truth_view",

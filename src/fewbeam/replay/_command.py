@@ -254,7 +254,7 @@ def replay(
     out.mkdir(parents=True, exist_ok=True)
     names: list[str] = []
     if figures:
-        from fewbeam.plots import replay_figures
+        from fewbeam.replay._figures import replay_figures
 
         names = replay_figures(result, out)
     summary = replay_summary(result, str(path), planner)

@@ -1,10 +1,11 @@
 """Figures of a replay: paths with each setting's commands, the centre beam's echogram with
 one row of commands per setting, polar-map slices per setting, detection and false alarms.
 
-Each function takes a :class:`fewbeam.replay.ReplayResult` and returns a
-:class:`matplotlib.figure.Figure`, built without pyplot (the backend is never switched;
-matplotlib is imported inside the functions); :func:`replay_figures` writes the set as PNG
-files, each atomically.
+Each function takes a :class:`ReplayResult` and returns a :class:`matplotlib.figure.Figure`,
+built without pyplot (the backend is never switched; matplotlib is imported inside the
+functions) from :mod:`fewbeam.plots`' primitives; :func:`replay_figures` writes the set as PNG
+files, each atomically. Here rather than in :mod:`fewbeam.plots`, which sits below the replay
+and knows nothing of it.
 """
 
 from __future__ import annotations
@@ -19,14 +20,21 @@ import numpy.typing as npt
 
 from fewbeam.io import Avoidance, RawCounts, RunLog
 from fewbeam.map import PolarGrid
-from fewbeam.plots._run import ACTION_STYLE, plot_map_slices, plot_path, save_figure
-from fewbeam.plots._style import add_polar_axes, new_figure
+from fewbeam.plots import (
+    ACTION_STYLE,
+    add_polar_axes,
+    new_figure,
+    plot_map_slices,
+    plot_path,
+    save_figure,
+    thermal_colormap,
+)
 from fewbeam.sonar import SonarGeometry
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
-    from fewbeam.replay import ReplayResult
+    from fewbeam.replay._core import ReplayResult
 
 __all__ = [
     "centre_beam",
@@ -148,8 +156,6 @@ def plot_replay_echogram(
     from matplotlib.colors import ListedColormap
     from matplotlib.patches import Patch
 
-    from fewbeam.plots._simulation import _cmocean
-
     log = result.log
     g = log.geometry
     row = g.beam_index(beam) if beam is not None else centre_beam(g)
@@ -174,7 +180,7 @@ def plot_replay_echogram(
     finite = z[np.isfinite(z)]
     lo, hi = np.percentile(finite, [2, 99.8]) if finite.size else (0.0, 1.0)
     mesh = ax.pcolormesh(t_edges, g.range_edges_m, np.ma.masked_invalid(z.T),
-                         cmap=_cmocean().cm.thermal, vmin=lo, vmax=hi, shading="flat",
+                         cmap=thermal_colormap(), vmin=lo, vmax=hi, shading="flat",
                          rasterized=True)  # fmt: skip
     if result.truth is not None:
         ax.plot(ts, result.truth.target_range_m[idx], color="w", lw=0.8, ls=":", label="target")
@@ -219,8 +225,6 @@ def plot_replay_maps(result: ReplayResult, *, vmin: float = 1e-7) -> Figure:
     """
     from matplotlib.colors import LogNorm
 
-    from fewbeam.plots._simulation import _cmocean
-
     taken = [r for r in result.results if r.snapshot is not None]
     if not taken:
         raise ValueError("plot_replay_maps: the replay took no map snapshot")
@@ -242,7 +246,7 @@ def plot_replay_maps(result: ReplayResult, *, vmin: float = 1e-7) -> Figure:
         ax.set_theta_zero_location("N")
         ax.set_theta_direction(-1)
         th, rr = np.meshgrid(grid.azimuth_edges_rad, grid.range_edges_m, indexing="ij")
-        mesh = ax.pcolormesh(th, rr, np.clip(p, vmin, 1.0), cmap=_cmocean().cm.thermal,
+        mesh = ax.pcolormesh(th, rr, np.clip(p, vmin, 1.0), cmap=thermal_colormap(),
                              norm=norm, shading="flat")  # fmt: skip
         for e in grid.azimuth_edges_rad:
             ax.plot([e, e], [0, g.max_range_m], color="r", lw=0.8)
