@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from types import MappingProxyType
 
@@ -359,40 +359,48 @@ def _unidentified(segments: Sequence[Segment], tau: float, command: float, what:
     return None
 
 
-def _fit_turns(turns: Sequence[Segment], source: str) -> _Fitted:
-    """The turn rate, yaw lag and turn-rate spread, from the (mirrored) turns."""
+def _fit_response(
+    segments: Sequence[Segment],
+    fit: Callable[[], tuple[float, float, FloatArray, float]],
+    size: Callable[[float], float],
+    keys: tuple[str, str, str],
+    kind: str,
+    source: str,
+) -> _Fitted:
+    """The size, lag and size spread (``keys``, in that order) of one kind of manoeuvre.
+
+    ``fit()`` fits the (mirrored) ``segments``: ``(size, lag, size per segment, RMS)``;
+    ``size(fitted)`` is the size the identifiability check takes.
+    """
     out = _Fitted()
-    if turns:
-        r_fit, tau_fit, per_r, rms = fit_yaw(turns)
-        out.problem = _unidentified(turns, tau_fit, min(r_fit, 1.0), "turns")
+    size_key, lag_key, spread_key = keys
+    if segments:
+        fitted, lag, per_segment, rms = fit()
+        out.problem = _unidentified(segments, lag, size(fitted), f"{kind}s")
         if out.problem is None:
             out.fitted, out.rms_rad = True, rms
-            out.values["turn_rate_rps"], out.values["yaw_tau_s"] = r_fit, tau_fit
-            what = f"{len(turns)} turn segment(s), {_duration_s(turns):.1f} s"
-            out.notes["turn_rate_rps"] = out.notes["yaw_tau_s"] = f"fitted to {what}"
-            out.spread(per_r, "turn_rate_std_rps", "turn")
+            out.values[size_key], out.values[lag_key] = fitted, lag
+            what = f"{len(segments)} {kind} segment(s), {_duration_s(segments):.1f} s"
+            out.notes[size_key] = out.notes[lag_key] = f"fitted to {what}"
+            out.spread(per_segment, spread_key, kind)
             return out
-    why = "turns too short to fit" if turns else f"no held turn in {source}"
-    out.default(("turn_rate_rps", "yaw_tau_s", "turn_rate_std_rps"), why)
+    why = f"{kind}s too short to fit" if segments else f"no held {kind} in {source}"
+    out.default(keys, why)
     return out
+
+
+def _fit_turns(turns: Sequence[Segment], source: str) -> _Fitted:
+    """The turn rate, yaw lag and turn-rate spread, from the (mirrored) turns."""
+    keys = ("turn_rate_rps", "yaw_tau_s", "turn_rate_std_rps")
+    return _fit_response(turns, lambda: fit_yaw(turns), lambda r: min(r, 1.0), keys, "turn", source)
 
 
 def _fit_climbs(climbs: Sequence[Segment], cap: float, source: str) -> _Fitted:
     """The climb angle, pitch lag and climb-angle spread, from the (mirrored) climbs."""
-    out = _Fitted()
-    if climbs:
-        th_fit, tau_fit, per_th, rms = fit_pitch(climbs, cap)
-        out.problem = _unidentified(climbs, tau_fit, th_fit, "climbs")
-        if out.problem is None:
-            out.fitted, out.rms_rad = True, rms
-            out.values["pitch_rad"], out.values["pitch_tau_s"] = th_fit, tau_fit
-            what = f"{len(climbs)} climb segment(s), {_duration_s(climbs):.1f} s"
-            out.notes["pitch_rad"] = out.notes["pitch_tau_s"] = f"fitted to {what}"
-            out.spread(per_th, "pitch_std_rad", "climb")
-            return out
-    why = "climbs too short to fit" if climbs else f"no held climb in {source}"
-    out.default(("pitch_rad", "pitch_tau_s", "pitch_std_rad"), why)
-    return out
+    keys = ("pitch_rad", "pitch_tau_s", "pitch_std_rad")
+    return _fit_response(
+        climbs, lambda: fit_pitch(climbs, cap), lambda th: th, keys, "climb", source
+    )
 
 
 def _fit_holds(
