@@ -34,6 +34,7 @@ import numpy.typing as npt
 import scipy.sparse as sp
 
 from fewbeam.cache import LRU
+from fewbeam.checks import is_finite_real
 from fewbeam.decision._config import DecisionConfig
 from fewbeam.decision._sweep import swept_cell_operator
 from fewbeam.decision._trajectory import TrajectoryEnsemble, TrajectorySet
@@ -410,9 +411,9 @@ class DecisionMaker:
 
     # -------------------------------------------------------------- choose
     def _check_speed(self, speed_mps: float) -> float:
-        s = float(speed_mps)
-        if not math.isfinite(s) or s < 0.0:
+        if not is_finite_real(speed_mps) or speed_mps < 0.0:
             raise InputError(f"speed_mps must be a finite number >= 0, got {speed_mps!r}")
+        s = float(speed_mps)
         if s > self._config.max_speed_mps * (1.0 + 1e-9):
             raise InputError(
                 f"speed_mps = {s:g} exceeds config.max_speed_mps = {self._config.max_speed_mps:g}"

@@ -9,7 +9,7 @@ from typing import Literal
 import numpy as np
 import numpy.typing as npt
 
-from fewbeam.checks import INTEGER, integer
+from fewbeam.checks import INTEGER, integer, is_finite_real
 from fewbeam.errors import ConfigError
 from fewbeam.vehicle._state import check_positive
 
@@ -130,10 +130,9 @@ def lawnmower(
     integer(n_legs, "n_legs", where, low=1, error=ConfigError, kinds=INTEGER)
     if first_turn not in ("starboard", "port"):
         raise ConfigError(f"{where}: first_turn must be 'starboard' or 'port', got {first_turn!r}")
-    depth = float(depth_m)
-    psi = float(heading_rad)
-    if not (math.isfinite(depth) and math.isfinite(psi)):
+    if not (is_finite_real(depth_m) and is_finite_real(heading_rad)):
         raise ConfigError(f"{where}: heading_rad and depth_m must be finite")
+    depth, psi = float(depth_m), float(heading_rad)
     side = 1.0 if first_turn == "starboard" else -1.0
     fwd = np.array([math.cos(psi), math.sin(psi)])
     right = side * np.array([-math.sin(psi), math.cos(psi)])

@@ -17,6 +17,7 @@ import math
 import numpy as np
 import numpy.typing as npt
 
+from fewbeam.checks import is_finite_real
 from fewbeam.errors import ConfigError, InputError
 from fewbeam.rotation import rotation_body2ned_entries
 from fewbeam.vehicle._remus_params import Remus100Controls, Remus100Params, check_controls
@@ -251,9 +252,9 @@ class Remus100:
         >>> round(Remus100().trim_rpm(1.5))
         896
         """
-        u = float(speed_mps)
-        if not math.isfinite(u) or u < 0.0:
+        if not is_finite_real(speed_mps) or speed_mps < 0.0:
             raise InputError(f"trim_rpm: speed_mps must be finite and >= 0, got {speed_mps!r}")
+        u = float(speed_mps)
         if u == 0.0:
             return 0.0
         p = self.params

@@ -13,6 +13,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from fewbeam.decision import ACTIONS, DecisionConfig, DecisionMaker, DecisionResult
+from fewbeam.errors import InputError
 
 SPEED = 1.5
 KINDS = ["3d", "2x2"]
@@ -431,3 +432,11 @@ def test_tied_turns_turn_away_from_the_evidence(kind: str, side: str, away: str)
     assert abs(p["left"] - p["right"]) < 1e-3  # the risk model cannot tell them apart
     assert p["straight"] > max(p["left"], p["right"]) + 1e-2
     assert res.best_action == away
+
+
+@pytest.mark.parametrize("speed", ["1.5", True, None, float("nan"), -0.1])
+def test_a_speed_that_is_not_a_finite_number_is_refused(speed: object) -> None:
+    """A string or a bool is not a speed, though float() would take it."""
+    dm = paper_maker("3d")
+    with pytest.raises(InputError, match="speed_mps must be a finite number >= 0"):
+        dm.choose(tuple(_maps("3d")), speed, None)  # type: ignore[arg-type]
