@@ -222,3 +222,30 @@ def test_outputs_take_the_users_file_mode_not_a_temporary_files(tmp_path: Path) 
     assert default_file_mode() == 0o666 & ~mask
     text = write_text_atomic(tmp_path / "summary.json", "{}")
     assert stat.S_IMODE(text.stat().st_mode) == 0o666 & ~mask
+    log = write_run_log(tmp_path / "run.nc", tiny_log())
+    assert stat.S_IMODE(log.stat().st_mode) == 0o666 & ~mask
+
+
+def test_an_exported_bag_takes_the_users_modes_and_a_failed_one_leaves_nothing(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Bags go through atomic_directory: the directory and its files as the user's own."""
+    import stat
+
+    from fewbeam.io import _bag_export, export_bag
+
+    mask = os.umask(0o022)
+    os.umask(mask)
+    bag = export_bag(tiny_log(), tmp_path / "run_bag")
+    assert stat.S_IMODE(bag.stat().st_mode) == 0o777 & ~mask
+    for f in bag.iterdir():
+        assert stat.S_IMODE(f.stat().st_mode) == 0o666 & ~mask, f.name
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["run_bag"]
+
+    def die(*_: object, **__: object) -> None:
+        raise OSError("disk full")
+
+    monkeypatch.setattr(_bag_export, "_write_all", die)
+    with pytest.raises(FileFormatError, match="cannot write bag: disk full"):
+        export_bag(tiny_log(), tmp_path / "other_bag")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["run_bag"]

@@ -20,6 +20,7 @@ from fewbeam.io._bag_export import (
 )
 from fewbeam.io._bag_import import BagReadError, decode_odometry, import_bag
 from fewbeam.io._files import (
+    atomic_directory,
     atomic_path,
     default_file_mode,
     write_json_atomic,
@@ -70,6 +71,7 @@ __all__ = [
     "RunLog",
     "RunLogAppender",
     "Truth",
+    "atomic_directory",
     "atomic_path",
     "body_to_sonar",
     "decode_odometry",

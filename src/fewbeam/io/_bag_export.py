@@ -10,8 +10,6 @@ from __future__ import annotations
 import json
 import math
 import os
-import shutil
-import tempfile
 from pathlib import Path
 from typing import Any, Literal
 
@@ -19,6 +17,7 @@ import numpy as np
 import numpy.typing as npt
 
 from fewbeam.errors import FileFormatError, InputError
+from fewbeam.io._files import atomic_directory
 from fewbeam.io._rosmsgs import DECISION_TYPE, DTYPE_CODES, IMAGE_TYPE, ODOM_TYPE, typestore
 from fewbeam.io._runlog import RunLog
 from fewbeam.rotation import quaternion_from_euler_zyx
@@ -215,29 +214,25 @@ def export_bag(
             "pass time_offset_ns to shift it"
         )
     store = typestore()
-    tmpdir = Path(tempfile.mkdtemp(prefix=f".{dest.name}.", dir=dest.parent))
+    plugin = StoragePlugin.MCAP if storage == "mcap" else StoragePlugin.SQLITE3
     try:
-        work = tmpdir / dest.name
-        plugin = StoragePlugin.MCAP if storage == "mcap" else StoragePlugin.SQLITE3
-        writer = Writer(work, version=9, storage_plugin=plugin)
-        writer.set_custom_data(CUSTOM_DATA_KEY, _custom_data(log, kind))
-        with writer:
-            _write_all(
-                writer,
-                store,
-                log,
-                kind,
-                topics,
-                (sonar_frame, world_frame, body_frame),
-                time_offset_ns,
-            )
-        os.replace(work, dest)
+        with atomic_directory(dest) as work:
+            writer = Writer(work, version=9, storage_plugin=plugin)
+            writer.set_custom_data(CUSTOM_DATA_KEY, _custom_data(log, kind))
+            with writer:
+                _write_all(
+                    writer,
+                    store,
+                    log,
+                    kind,
+                    topics,
+                    (sonar_frame, world_frame, body_frame),
+                    time_offset_ns,
+                )
     except (OSError, ValueError, RuntimeError) as exc:
         if isinstance(exc, InputError):
             raise
         raise FileFormatError(f"cannot write bag: {exc}", path=str(dest)) from exc
-    finally:
-        shutil.rmtree(tmpdir, ignore_errors=True)
     return dest
 
 

@@ -1,9 +1,9 @@
 """Atomic output files: a run killed at any moment leaves the old file or the new one.
 
-Every writer above the onboard core goes through :func:`atomic_path`: it hands out a
-temporary name in the destination's directory (same file system, so the final
-:func:`os.replace` is atomic), and moves it into place only when the body finished
-without an exception.
+Every writer above the onboard core goes through :func:`atomic_path` (a file) or
+:func:`atomic_directory` (a directory, such as a ROS 2 bag): it hands out a temporary name
+in the destination's directory (same file system, so the final :func:`os.replace` is
+atomic), and moves it into place only when the body finished without an exception.
 """
 
 from __future__ import annotations
@@ -11,12 +11,19 @@ from __future__ import annotations
 import contextlib
 import json
 import os
+import shutil
 import tempfile
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
-__all__ = ["atomic_path", "default_file_mode", "write_json_atomic", "write_text_atomic"]
+__all__ = [
+    "atomic_directory",
+    "atomic_path",
+    "default_file_mode",
+    "write_json_atomic",
+    "write_text_atomic",
+]
 
 
 def _umask() -> int:
@@ -76,6 +83,34 @@ def atomic_path(path: str | os.PathLike[str], *, make_parents: bool = True) -> I
     finally:
         if tmp.exists():
             tmp.unlink()
+
+
+@contextlib.contextmanager
+def atomic_directory(path: str | os.PathLike[str]) -> Iterator[Path]:
+    """A path for a directory the block creates, moved to ``path`` when the block succeeds.
+
+    The path handed out does not exist yet; it lies in a hidden directory beside ``path``
+    (``0o700``, removed afterwards with anything left in it), so the directory made there
+    gets the user's usual mode. ``path`` must not exist: a directory that is not empty
+    cannot be replaced atomically.
+
+    >>> import tempfile, pathlib
+    >>> with tempfile.TemporaryDirectory() as d:
+    ...     dest = pathlib.Path(d) / "bag"
+    ...     with atomic_directory(dest) as work:
+    ...         work.mkdir()
+    ...         _ = (work / "data").write_text("done")
+    ...     (dest / "data").read_text(), sorted(p.name for p in pathlib.Path(d).iterdir())
+    ('done', ['bag'])
+    """
+    dest = Path(path)
+    holder = Path(tempfile.mkdtemp(prefix=f".{dest.name}.", dir=dest.parent))
+    try:
+        work = holder / dest.name
+        yield work
+        os.replace(work, dest)
+    finally:
+        shutil.rmtree(holder, ignore_errors=True)
 
 
 def write_text_atomic(path: str | os.PathLike[str], text: str) -> Path:
