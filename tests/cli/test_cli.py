@@ -112,6 +112,35 @@ def test_run_calls_the_runner_with_overrides_and_prints_summary(
     assert calls[-1][1] == Path("runs/demo")
 
 
+def test_the_commands_hand_in_the_figure_functions(
+    runner: CliRunner, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Issue 15: scenario and campaign code draws nothing; run and campaign hand it in."""
+    from fewbeam.campaign import CampaignResult
+    from fewbeam.plots import campaign_figures, run_figures
+
+    handed: dict[str, Any] = {}
+
+    def fake_run(scenario: Any, out_dir: Path, progress: Any = None, figures: Any = None) -> Any:
+        handed["run"] = figures
+        return {"scenario": scenario.scenario.name}
+
+    def fake_campaign(campaign: Any, out_dir: Path, **kw: Any) -> CampaignResult:
+        handed["campaign"] = kw["figures"]
+        counts = dict.fromkeys(("n_runs", "n_skipped", "n_ran", "n_errors", "n_lost"), 0)
+        return CampaignResult(
+            name=campaign.campaign.name, out_dir=out_dir, **counts, n_done=0, n_workers=0,
+            wall_time_s=0.0, results_path=None, summary_path=None, report_path=None,
+        )  # fmt: skip
+
+    monkeypatch.setattr("fewbeam.scenario.run_scenario", fake_run)
+    monkeypatch.setattr("fewbeam.campaign.run_campaign", fake_campaign)
+    assert invoke(runner, "run", str(write(tmp_path, MINIMAL))).exit_code == 0
+    result = invoke(runner, "campaign", "beams", "--out", str(tmp_path / "c"))
+    assert result.exit_code == 0, result.output
+    assert handed == {"run": run_figures, "campaign": campaign_figures}
+
+
 def test_validate(runner: CliRunner, tmp_path: Path) -> None:
     result = invoke(runner, "validate", str(write(tmp_path, MINIMAL)))
     assert result.exit_code == 0
