@@ -30,7 +30,7 @@ from fewbeam.live._brping_levels import (
     resample_to_bins,
     tvg_db,
 )
-from fewbeam.live._brping_protocol import PAYLOADS_PING1D, PingFramer, request
+from fewbeam.live._brping_protocol import PAYLOADS_OMNISCAN450, PAYLOADS_PING1D, PingFramer, request
 from fewbeam.live._config import (
     CalibrationConfig,
     LiveConfig,
@@ -38,8 +38,6 @@ from fewbeam.live._config import (
     load_live_config,
 )
 from fewbeam.live._emulator import (
-    OMNISCAN450,
-    PING1D,
     Omniscan450Emulator,
     Ping2Emulator,
     Ping360Emulator,
@@ -65,7 +63,7 @@ def profile_frame(points: bytes = bytes(range(200)), **fields: object) -> bytes:
         profile_data=points,
     )
     values.update(fields)
-    return frame(d.PING1D_PROFILE, PING1D, **values)
+    return frame(d.PING1D_PROFILE, PAYLOADS_PING1D, **values)
 
 
 class Collector:
@@ -205,7 +203,7 @@ def test_garbage_unknown_ids_and_bad_lengths_are_faults() -> None:
     out = framer.feed(frame(d.PING360_MOTOR_OFF, dict(d.payload_dict_all)), now=0.0)
     assert "not a message of this device" in out[0].message
     # a fixed-length message with the wrong payload length
-    short = frame(d.COMMON_ACK, PING1D, acked_id=5)
+    short = frame(d.COMMON_ACK, PAYLOADS_PING1D, acked_id=5)
     body = short[:2] + b"\x01\x00" + short[4:9]
     body += (sum(body) & 0xFFFF).to_bytes(2, "little")
     out = framer.feed(body, now=0.0)
@@ -474,7 +472,7 @@ def test_omniscan_profiles_become_single_beam_pings_with_the_target() -> None:
         assert sink.wait_for(lambda: len(sink.pings()) >= 5), sink.faults()
         bad = frame(
             d.OMNISCAN450_OS_MONO_PROFILE,
-            OMNISCAN450,
+            PAYLOADS_OMNISCAN450,
             num_results=10,
             length_mm=20_000,
             max_pwr_db=80.0,
@@ -485,7 +483,7 @@ def test_omniscan_profiles_become_single_beam_pings_with_the_target() -> None:
         assert sink.wait_for(lambda: any("num_results" in f.message for f in sink.faults()))
         other = frame(
             d.OMNISCAN450_OS_MONO_PROFILE,
-            OMNISCAN450,
+            PAYLOADS_OMNISCAN450,
             num_results=2,
             length_mm=20_000,
             channel_number=1,
@@ -606,7 +604,7 @@ def test_ping2_over_a_serial_port() -> None:
     stop = threading.Event()
 
     def device() -> None:
-        parser = PingParser(PING1D)
+        parser = PingParser(PAYLOADS_PING1D)
         number = 0
         while not stop.is_set():
             ready, _, _ = select.select([master], [], [], 0.05)
@@ -623,7 +621,9 @@ def test_ping2_over_a_serial_port() -> None:
                 if msg.message_id != d.COMMON_GENERAL_REQUEST:
                     continue
                 if msg.requested_id == d.COMMON_PROTOCOL_VERSION:
-                    os.write(master, frame(d.COMMON_PROTOCOL_VERSION, PING1D, version_major=1))
+                    os.write(
+                        master, frame(d.COMMON_PROTOCOL_VERSION, PAYLOADS_PING1D, version_major=1)
+                    )
                 elif msg.requested_id == d.PING1D_PROFILE:
                     number += 1
                     os.write(master, profile_frame(bytes([40] * 200), ping_number=number))

@@ -587,6 +587,19 @@ def _partner_env(tmp_path: Path, domain: int) -> dict[str, str]:
     }
 
 
+def _start_partner(
+    python: Path, args: dict[str, Any], env: dict[str, str]
+) -> subprocess.Popen[str]:
+    """The rclpy partner script in its own interpreter, its output captured as text."""
+    return subprocess.Popen(
+        [str(python), str(PARTNER), json.dumps(args)],
+        env=env,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+
+
 def test_rclpy_partner_round_trip(tmp_path: Path) -> None:
     """A real ROS 2 node (rclpy + Fast DDS) sends odometry and receives set-points and health.
 
@@ -634,13 +647,7 @@ def test_rclpy_partner_round_trip(tmp_path: Path) -> None:
         p = lease.participant
         w = DataWriter(p, Topic(p, "rt/fbtest/sonar", msgs.ProjectedSonarImage), qos=writer_qos())
         level = np.random.default_rng(5).normal(60.0, 3.0, (geom.n_beams, geom.n_bins))
-        proc = subprocess.Popen(
-            [str(python), str(PARTNER), json.dumps(args)],
-            env=env,
-            stdout=subprocess.PIPE,
-            stderr=subprocess.PIPE,
-            text=True,
-        )
+        proc = _start_partner(python, args, env)
         av = Avoider(geom)
         deadline = time.monotonic() + 30.0
         k = 0
@@ -763,13 +770,7 @@ def test_rclpy_partner_custom_types(tmp_path: Path) -> None:
         sonar.start(ctx, events.append)
         nav.start(ctx, events.append)
         sink.open(ctx)
-        proc = subprocess.Popen(
-            [str(python), str(PARTNER), json.dumps(args)],
-            env=env,
-            stdout=subprocess.PIPE,
-            stderr=subprocess.PIPE,
-            text=True,
-        )
+        proc = _start_partner(python, args, env)
         av = Avoider(geom)
         deadline = time.monotonic() + 30.0
         used = 0

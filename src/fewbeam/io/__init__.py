@@ -35,7 +35,7 @@ from fewbeam.io._netcdf import (
     read_run_log,
     write_run_log,
 )
-from fewbeam.io._rosmsgs import CODE_DTYPES
+from fewbeam.io._rosmsgs import CODE_DTYPES, image_samples
 from fewbeam.io._runlog import (
     Avoidance,
     Environment,
@@ -79,6 +79,7 @@ __all__ = [
     "export_bag",
     "fit_trajectory_log",
     "fit_trajectory_model",
+    "image_samples",
     "import_bag",
     "match_geometry",
     "read_run_log",

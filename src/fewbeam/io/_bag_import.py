@@ -23,7 +23,13 @@ from fewbeam.errors import FewbeamError, FileFormatError, InputError
 from fewbeam.io._bag_export import COV_DIAG, CUSTOM_DATA_KEY, sonar_to_body
 from fewbeam.io._geometry_from_bag import geometry_from_directions, match_geometry
 from fewbeam.io._mcap_scan import McapChannel, McapMessage, McapScanError, McapSchema, scan_mcap
-from fewbeam.io._rosmsgs import CODE_DTYPES, DECISION_TYPE, IMAGE_TYPE, ODOM_TYPE, typestore
+from fewbeam.io._rosmsgs import (
+    DECISION_TYPE,
+    IMAGE_TYPE,
+    ODOM_TYPE,
+    image_samples,
+    typestore,
+)
 from fewbeam.io._runlog import (
     NAV_FIELDS,
     NO_ACTION,
@@ -294,25 +300,7 @@ def _decode_image(msg: Any, col: _Collected, layout: Layout) -> None:
     n_beams, n_bins = dirs.shape[0], ranges.shape[0]
     if n_beams == 0 or n_bins == 0:
         raise ValueError(f"image has {n_beams} beam directions and {n_bins} ranges")
-    if int(img.beam_count) != n_beams:
-        raise ValueError(
-            f"image.beam_count {img.beam_count} differs from the {n_beams} beam directions"
-        )
-    if int(img.dtype) not in CODE_DTYPES:
-        raise ValueError(f"unknown image dtype code {img.dtype}")
-    dt = np.dtype(CODE_DTYPES[int(img.dtype)]).newbyteorder(">" if img.is_bigendian else "<")
-    raw = np.asarray(img.data, dtype=np.uint8).tobytes()
-    if len(raw) != n_beams * n_bins * dt.itemsize:
-        raise ValueError(
-            f"image data has {len(raw)} bytes, expected {n_beams} beams x "
-            f"{n_bins} bins x {dt.itemsize}"
-        )
-    flat = np.frombuffer(raw, dtype=dt).astype(dt.newbyteorder("="))
-    frame = (
-        flat.reshape(n_bins, n_beams).T
-        if layout == "range-major"
-        else flat.reshape(n_beams, n_bins)
-    )
+    frame = image_samples(img, n_beams, n_bins, layout)
     if col.dirs_sonar is None:
         col.dirs_sonar, col.ranges, col.dtype_code = dirs, ranges, int(img.dtype)
         info = msg.ping_info

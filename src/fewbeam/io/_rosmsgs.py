@@ -13,6 +13,7 @@ from functools import cache
 from typing import Any
 
 import numpy as np
+import numpy.typing as npt
 
 __all__ = [
     "CODE_DTYPES",
@@ -22,6 +23,7 @@ __all__ = [
     "IMAGE_TYPE",
     "MSG_DEFINITIONS",
     "ODOM_TYPE",
+    "image_samples",
     "typestore",
 ]
 
@@ -56,6 +58,45 @@ CODE_DTYPES: dict[int, type[np.generic]] = {
     8: np.float32,
     9: np.float64,
 }
+
+
+def image_samples(image: Any, n_beams: int, n_bins: int, layout: str) -> npt.NDArray[Any]:
+    """A SonarImageData's samples as ``(n_beams, n_bins)``, in its dtype (native byte order).
+
+    Parameters
+    ----------
+    image
+        The message's ``image`` (``beam_count``, ``dtype``, ``is_bigendian``, ``data``).
+    n_beams, n_bins
+        The beam directions and ranges the message gives.
+    layout
+        ``"range-major"`` (all beams of a range, range after range) or ``"beam-major"``
+        order of ``data``.
+
+    Raises
+    ------
+    ValueError
+        A ``beam_count`` that differs from ``n_beams``, an unknown dtype code, or data of
+        the wrong length.
+    """
+    if int(image.beam_count) != n_beams:
+        raise ValueError(
+            f"image.beam_count {image.beam_count} differs from the {n_beams} beam directions"
+        )
+    if int(image.dtype) not in CODE_DTYPES:
+        raise ValueError(f"unknown image dtype code {image.dtype} (expected 0-9)")
+    dt = np.dtype(CODE_DTYPES[int(image.dtype)]).newbyteorder(">" if image.is_bigendian else "<")
+    raw = bytes(image.data)
+    if len(raw) != n_beams * n_bins * dt.itemsize:
+        raise ValueError(
+            f"image data has {len(raw)} bytes, expected {n_beams} beams x {n_bins} bins x "
+            f"{dt.itemsize} bytes ({dt.name})"
+        )
+    flat = np.frombuffer(raw, dtype=dt).astype(dt.newbyteorder("="))
+    if layout == "range-major":
+        return flat.reshape(n_bins, n_beams).T
+    return flat.reshape(n_beams, n_bins)
+
 
 #: numpy dtype -> SonarImageData dtype code, the inverse of :data:`CODE_DTYPES`.
 DTYPE_CODES: dict[np.dtype[Any], int] = {np.dtype(t): c for c, t in CODE_DTYPES.items()}

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -32,6 +33,7 @@ from fewbeam.live._brping_protocol import (
     request,
 )
 from fewbeam.live._config import (
+    BeamConfig,
     Omniscan450Config,
     Ping2FanConfig,
     Ping360Config,
@@ -61,9 +63,21 @@ PING360_MIN_SAMPLES = 200
 PING360_TX_US = (5, 500)
 
 
-def _label(beam: str, udp: str | None, serial: str | None) -> str:
-    where = f"udp {udp}" if udp is not None else f"serial {serial}"
-    return f"beam {beam} ({where})"
+def _link(
+    beam: str, payloads: Mapping[int, Any], port: BeamConfig | Omniscan450Config | Ping360Config
+) -> DeviceLink:
+    """The link to the device at ``port`` (its ``udp`` or ``serial`` and ``baudrate``).
+
+    Messages name it after the beam(s) it serves and where it is.
+    """
+    where = f"udp {port.udp}" if port.udp is not None else f"serial {port.serial}"
+    return DeviceLink(
+        f"beam {beam} ({where})",
+        payloads,
+        udp=port.udp,
+        serial=port.serial,
+        baudrate=port.baudrate,
+    )
 
 
 # --------------------------------------------------------------------- assembling
@@ -179,16 +193,7 @@ class Ping2FanSource(LinkWorker):
             raise ValueError(
                 f"ping2_fan: {len(cfg.beams)} devices but the geometry has {geometry.n_beams} beams"
             )
-        links = [
-            DeviceLink(
-                _label(b.name, b.udp, b.serial),
-                PAYLOADS_PING1D,
-                udp=b.udp,
-                serial=b.serial,
-                baudrate=b.baudrate,
-            )
-            for b in cfg.beams
-        ]
+        links = [_link(b.name, PAYLOADS_PING1D, b) for b in cfg.beams]
         super().__init__("ping2_fan", links)
         self.cfg = cfg
         self.geometry = geometry
@@ -390,13 +395,7 @@ class Omniscan450Source(LinkWorker):
     """
 
     def __init__(self, cfg: Omniscan450Config, geometry: SonarGeometry) -> None:
-        link = DeviceLink(
-            _label(",".join(b.name for b in cfg.beams), cfg.udp, cfg.serial),
-            PAYLOADS_OMNISCAN450,
-            udp=cfg.udp,
-            serial=cfg.serial,
-            baudrate=cfg.baudrate,
-        )
+        link = _link(",".join(b.name for b in cfg.beams), PAYLOADS_OMNISCAN450, cfg)
         super().__init__("omniscan450", [link])
         self.cfg = cfg
         self.geometry = geometry
@@ -604,13 +603,7 @@ class Ping360Source(LinkWorker):
     """
 
     def __init__(self, cfg: Ping360Config, geometry: SonarGeometry) -> None:
-        link = DeviceLink(
-            _label("sector", cfg.udp, cfg.serial),
-            PAYLOADS_PING360,
-            udp=cfg.udp,
-            serial=cfg.serial,
-            baudrate=cfg.baudrate,
-        )
+        link = _link("sector", PAYLOADS_PING360, cfg)
         super().__init__("ping360", [link])
         self.cfg = cfg
         self.geometry = geometry

@@ -44,6 +44,7 @@ from brping import definitions as d
 from brping.pingmessage import PingMessage, PingParser
 
 from fewbeam.errors import ConfigError, InputError
+from fewbeam.live._brping_protocol import PAYLOADS_OMNISCAN450, PAYLOADS_PING1D, PAYLOADS_PING360
 from fewbeam.live._config import LiveConfig, Ping2FanConfig
 
 __all__ = [
@@ -66,17 +67,6 @@ def ping2_gain_db(index: int) -> float:
     """The emulated Ping2's receive gain (dB) at a gain setting: 20 log10 of the published
     factor."""
     return 20.0 * math.log10(_PING2_GAINS[index])
-
-
-def _payloads(device: dict[int, Any]) -> dict[int, Any]:
-    table: dict[int, Any] = dict(d.payload_dict_common)
-    table.update(device)
-    return table
-
-
-PING1D = _payloads(d.payload_dict_ping1d)
-PING360 = _payloads(d.payload_dict_ping360)
-OMNISCAN450 = _payloads(d.payload_dict_omniscan450)
 
 
 def frame(message_id: int, payloads: dict[int, Any], src: int = 1, **fields: Any) -> bytes:
@@ -132,7 +122,7 @@ class EchoModel:
 class _UdpDevices:
     """N emulated devices, each on its own UDP socket, served by one thread."""
 
-    payloads: dict[int, Any] = PING1D
+    payloads: dict[int, Any] = PAYLOADS_PING1D
 
     def __init__(self, n: int, *, host: str = "127.0.0.1", ports: list[int] | None = None) -> None:
         if host not in ("127.0.0.1", "::1", "localhost"):
@@ -281,7 +271,7 @@ class Ping2Emulator(_UdpDevices):
     and gain (an auto mode's choices are the device's own and are not modelled).
     """
 
-    payloads = PING1D
+    payloads = PAYLOADS_PING1D
 
     def __init__(
         self,
@@ -332,7 +322,7 @@ class Ping2Emulator(_UdpDevices):
         self.profiles_sent[k] += 1
         return frame(
             d.PING1D_PROFILE,
-            PING1D,
+            PAYLOADS_PING1D,
             distance=round(ranges[peak] * 1000),
             confidence=100 if st.targets else 0,
             transmit_duration=transmit_us,
@@ -373,8 +363,10 @@ class Ping2Emulator(_UdpDevices):
         }
         fields = replies.get(requested)
         if fields is None:
-            return frame(d.COMMON_NACK, PING1D, nacked_id=requested, nack_message=b"unknown id\x00")
-        return frame(requested, PING1D, **fields)
+            return frame(
+                d.COMMON_NACK, PAYLOADS_PING1D, nacked_id=requested, nack_message=b"unknown id\x00"
+            )
+        return frame(requested, PAYLOADS_PING1D, **fields)
 
     def _handle(self, k: int, msg: PingMessage) -> None:
         st = self.state[k]
@@ -382,7 +374,7 @@ class Ping2Emulator(_UdpDevices):
         requested: int | None = None
         if mid == d.COMMON_GENERAL_REQUEST:
             requested = msg.requested_id
-        elif msg.payload_length == 0 and mid in PING1D:
+        elif msg.payload_length == 0 and mid in PAYLOADS_PING1D:
             requested = mid  # the older request: an empty message of the wanted id
         if requested is not None:
             if requested == d.PING1D_PROFILE:
@@ -403,14 +395,16 @@ class Ping2Emulator(_UdpDevices):
         if mid in setters:
             for name in setters[mid]:
                 setattr(st, name, int(getattr(msg, name)))
-            self._send(k, frame(d.COMMON_ACK, PING1D, acked_id=mid))
+            self._send(k, frame(d.COMMON_ACK, PAYLOADS_PING1D, acked_id=mid))
         elif mid == d.PING1D_CONTINUOUS_START and msg.id == d.PING1D_PROFILE:
             st.continuous = True
             st.next_ping_s = time.monotonic()
         elif mid == d.PING1D_CONTINUOUS_STOP and msg.id == d.PING1D_PROFILE:
             st.continuous = False
         else:
-            self._send(k, frame(d.COMMON_NACK, PING1D, nacked_id=mid, nack_message=b"\x00"))
+            self._send(
+                k, frame(d.COMMON_NACK, PAYLOADS_PING1D, nacked_id=mid, nack_message=b"\x00")
+            )
 
     def _periodic(self, now: float) -> None:
         for k, st in enumerate(self.state):
@@ -428,7 +422,7 @@ class Ping360Emulator(_UdpDevices):
     ``target_halfwidth_grad`` of its angle.
     """
 
-    payloads = PING360
+    payloads = PAYLOADS_PING360
 
     def __init__(self, *, seed: int = 0, model: EchoModel | None = None) -> None:
         self.model = model or EchoModel()
@@ -446,9 +440,9 @@ class Ping360Emulator(_UdpDevices):
         mid = msg.message_id
         if mid == d.COMMON_GENERAL_REQUEST:
             if msg.requested_id == d.COMMON_PROTOCOL_VERSION:
-                self._send(k, frame(d.COMMON_PROTOCOL_VERSION, PING360, version_major=1))
+                self._send(k, frame(d.COMMON_PROTOCOL_VERSION, PAYLOADS_PING360, version_major=1))
             elif msg.requested_id == d.COMMON_DEVICE_INFORMATION:
-                self._send(k, frame(d.COMMON_DEVICE_INFORMATION, PING360, device_type=2))
+                self._send(k, frame(d.COMMON_DEVICE_INFORMATION, PAYLOADS_PING360, device_type=2))
             return
         if mid == d.PING360_TRANSDUCER and msg.transmit == 1:
             self.angles.append(int(msg.angle))
@@ -469,7 +463,7 @@ class Ping360Emulator(_UdpDevices):
                 k,
                 frame(
                     d.PING360_DEVICE_DATA,
-                    PING360,
+                    PAYLOADS_PING360,
                     mode=1,
                     gain_setting=msg.gain_setting,
                     angle=msg.angle,
@@ -489,7 +483,7 @@ class Omniscan450Emulator(_UdpDevices):
     ``os_ping_params`` with enable 1 streams ``os_mono_profile`` (u16 results scaled over
     ``min_pwr_db``..``max_pwr_db``) at ``msec_per_ping`` until enable 0."""
 
-    payloads = OMNISCAN450
+    payloads = PAYLOADS_OMNISCAN450
 
     def __init__(self, *, seed: int = 0, model: EchoModel | None = None) -> None:
         self.model = model or EchoModel()
@@ -517,7 +511,7 @@ class Omniscan450Emulator(_UdpDevices):
         self._ping_number += 1
         return frame(
             d.OMNISCAN450_OS_MONO_PROFILE,
-            OMNISCAN450,
+            PAYLOADS_OMNISCAN450,
             ping_number=self._ping_number,
             start_mm=p.get("start_mm", 0),
             length_mm=p.get("length_mm", 20_000),
@@ -537,7 +531,7 @@ class Omniscan450Emulator(_UdpDevices):
     def _handle(self, k: int, msg: PingMessage) -> None:
         mid = msg.message_id
         if mid == d.COMMON_GENERAL_REQUEST and msg.requested_id == d.COMMON_DEVICE_INFORMATION:
-            self._send(k, frame(d.COMMON_DEVICE_INFORMATION, OMNISCAN450, device_type=3))
+            self._send(k, frame(d.COMMON_DEVICE_INFORMATION, PAYLOADS_OMNISCAN450, device_type=3))
         elif mid == d.OMNISCAN450_OS_PING_PARAMS:
             self.params = {name: getattr(msg, name) for name in msg.payload_field_names}
             self.enabled = bool(msg.enable)

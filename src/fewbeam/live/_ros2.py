@@ -29,7 +29,7 @@ import numpy.typing as npt
 
 from fewbeam.errors import FewbeamError
 from fewbeam.health import Health, HealthFlag
-from fewbeam.io import CODE_DTYPES, COV_DIAG, decode_odometry, match_geometry, sonar_to_body
+from fewbeam.io import COV_DIAG, decode_odometry, image_samples, match_geometry, sonar_to_body
 from fewbeam.live import _ros2_types as msgs
 from fewbeam.live._config import CalibrationConfig, Ros2NavConfig, Ros2SinkConfig, Ros2SonarConfig
 from fewbeam.live._ros2_dds import DomainLease, dds_topic_name, reader_qos, writer_qos
@@ -149,7 +149,6 @@ def ping_from_image(
     dirs = np.array([[v.x, v.y, v.z] for v in msg.beam_directions], dtype=np.float64)
     dirs = dirs.reshape(-1, 3)
     ranges = np.asarray(msg.ranges, dtype=np.float64)
-    img = msg.image
     n_beams, n_bins = dirs.shape[0], ranges.shape[0]
     if n_beams == 0 or n_bins == 0:
         raise ValueError(f"image has {n_beams} beam directions and {n_bins} ranges")
@@ -157,28 +156,10 @@ def ping_from_image(
         raise ValueError("a beam direction is NaN, infinite or zero")
     if not np.all(np.isfinite(ranges)):
         raise ValueError("a range is NaN or infinite")
-    if int(img.beam_count) != n_beams:
-        raise ValueError(
-            f"image.beam_count {img.beam_count} differs from the {n_beams} beam directions"
-        )
-    if int(img.dtype) not in CODE_DTYPES:
-        raise ValueError(f"unknown image dtype code {img.dtype} (expected 0-9)")
-    dt = np.dtype(CODE_DTYPES[int(img.dtype)]).newbyteorder(">" if img.is_bigendian else "<")
-    raw = bytes(img.data)
-    if len(raw) != n_beams * n_bins * dt.itemsize:
-        raise ValueError(
-            f"image data has {len(raw)} bytes, expected {n_beams} beams x {n_bins} bins x "
-            f"{dt.itemsize} bytes ({dt.name})"
-        )
+    samples = image_samples(msg.image, n_beams, n_bins, layout)
     rows = order(dirs, ranges)
-    flat = np.frombuffer(raw, dtype=dt).astype(np.float64)
-    frame = (
-        flat.reshape(n_bins, n_beams).T
-        if layout == "range-major"
-        else flat.reshape(n_beams, n_bins)
-    )
-    frame = frame[rows, :]
-    if dt.kind != "f":
+    frame = samples[rows, :].astype(np.float64)
+    if samples.dtype.kind != "f":
         frame = _levels_from_counts(frame, ranges, calibration)
     return _stamp_s(msg.header), np.ascontiguousarray(frame)
 
